@@ -1,0 +1,83 @@
+"""Continuous-time blocks: LTI state space and a general ODE."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import control
+import numpy as np
+
+from .core import Block, Input, Output, ParameterError
+
+__all__ = ["StateSpace", "ODE"]
+
+
+class StateSpace(Block):
+    """Continuous LTI  ẋ = A x + B u,  y = C x + D u (feedthrough iff D ≠ 0).
+
+    Parameters
+    ----------
+    sys : control.StateSpace or control.TransferFunction, or a tuple (A, B, C, D)
+        A continuous-time system.
+    x0 : array_like, optional
+        Initial state (zero by default).
+    """
+
+    u = Input("n_in", doc="input")
+
+    def __init__(self, sys: Any, x0: Any = None) -> None:
+        super().__init__(period=None)
+        ss = control.ss(*sys) if isinstance(sys, tuple) else control.ss(sys)
+        if ss.dt not in (None, 0):
+            raise ParameterError(f"StateSpace: needs a continuous system, got dt={ss.dt}")
+        self.A, self.B, self.C, self.D = (np.asarray(m, float) for m in (ss.A, ss.B, ss.C, ss.D))
+        self.n_x, self.n_in, self.n_out = self.A.shape[0], self.B.shape[1], self.C.shape[0]
+        self.outputs = (Output("n_out", feedthrough=bool(np.any(self.D != 0)), name="y"),)
+        self.x0 = np.zeros(self.n_x) if x0 is None else np.asarray(x0, float).reshape(self.n_x)
+
+    def initial_state(self) -> np.ndarray:
+        return self.x0.copy()
+
+    def output(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
+        return self.C.dot(x) + self.D.dot(u[0])
+
+    def derivative(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
+        return self.A.dot(x) + self.B.dot(u[0])
+
+
+class ODE(Block):
+    """ẋ = f(t, x, u), y = x: a continuous plant given by a Python callable.
+
+    Parameters
+    ----------
+    rhs : callable
+        ``rhs(t, x, u) -> dx/dt`` with ``u`` the input array.
+    x0 : array_like
+        Initial state; its size is the state's and the output's.
+    n_in : int
+        Input size.
+    """
+
+    u = Input("n_in", doc="input")
+    x = Output("n_x", doc="state (no feedthrough)")
+
+    def __init__(self, rhs: Callable[[float, np.ndarray, np.ndarray], Any], x0: Any,
+                 n_in: int = 1) -> None:
+        super().__init__(period=None)
+        if not callable(rhs):
+            raise ParameterError(f"ODE: 'rhs' must be callable, got {rhs!r}")
+        self.rhs = rhs
+        self.x0 = np.asarray(x0, float).ravel().copy()
+        if not np.isfinite(self.x0).all():
+            raise ParameterError(f"ODE: 'x0' must be finite, got {x0!r}")
+        self.n_x, self.n_in = self.x0.size, int(n_in)
+
+    def initial_state(self) -> np.ndarray:
+        return self.x0.copy()
+
+    def output(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
+        return x.copy()
+
+    def derivative(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
+        return np.asarray(self.rhs(t, x, u[0]), float)

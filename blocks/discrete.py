@@ -1,0 +1,242 @@
+"""Discrete-time blocks: integrator, derivative, hold, delay, LTI filters (python-control)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import control
+import numpy as np
+
+from .core import Block, Input, Output, ParameterError
+
+__all__ = [
+    "DiscreteIntegrator",
+    "DiscreteDerivative",
+    "ZeroOrderHold",
+    "UnitDelay",
+    "DiscreteLTI",
+    "FirstOrderLowPass",
+    "ButterworthLowPass2",
+]
+
+
+def _vector(block: str, name: str, value: Any, n: int) -> np.ndarray:
+    v = np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
+    if not np.isfinite(v).all():
+        raise ParameterError(f"{block}: {name!r} must be finite, got {value!r}")
+    return v
+
+
+class DiscreteIntegrator(Block):
+    """Forward-Euler integrator y_k = x_k, x_{k+1} = x_k + T u_k (main loop line 3).
+
+    The output depends only on the state, so the integrator breaks loops (the λ integrator
+    of Fig. 1 reads λ̇ computed at the previous tick, as the pseudo-code does).
+    """
+
+    u = Input("n", doc="rate")
+    y = Output("n", doc="integral")
+
+    def __init__(self, period: Any, n: int = 1, x0: Any = 0.0) -> None:
+        super().__init__(period=period)
+        self.n = int(n)
+        self.x0 = _vector("DiscreteIntegrator", "x0", x0, self.n)
+        self._T = float(self.period)
+
+    def initial_state(self) -> np.ndarray:
+        return self.x0.copy()
+
+    def output(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
+        return x
+
+    def update(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
+        return x + self._T * u[0]
+
+
+class DiscreteDerivative(Block):
+    """Backward difference y_k = (u_k - u_{k-1}) / T (main loop line 7).
+
+    Parameters
+    ----------
+    initial : array_like or None
+        u_{-1}. None (default) takes u_{-1} = u_0, so the first output is zero.
+    """
+
+    u = Input("n", doc="signal")
+    y = Output("n", feedthrough=True, doc="backward difference")
+
+    def __init__(self, period: Any, n: int = 1, initial: Any = None) -> None:
+        super().__init__(period=period)
+        self.n = int(n)
+        self.initial = None if initial is None else _vector("DiscreteDerivative", "initial",
+                                                           initial, self.n)
+        self._T = float(self.period)
+
+    def initial_state(self) -> np.ndarray | None:
+        return None if self.initial is None else self.initial.copy()
+
+    def output(self, t: float, x: np.ndarray | None, u: list[np.ndarray]) -> np.ndarray:
+        return np.zeros(self.n) if x is None else (u[0] - x) / self._T
+
+    def update(self, t: float, x: np.ndarray | None, u: list[np.ndarray]) -> np.ndarray:
+        return u[0].copy()
+
+
+class ZeroOrderHold(Block):
+    """Sample-and-hold: y = u sampled every ``period`` and held in between (a sensor)."""
+
+    u = Input("n", doc="signal")
+    y = Output("n", feedthrough=True, doc="sampled signal")
+
+    def __init__(self, period: Any, n: int = 1) -> None:
+        super().__init__(period=period)
+        self.n = int(n)
+
+    def output(self, t: float, x: None, u: list[np.ndarray]) -> np.ndarray:
+        return u[0].copy()
+
+
+class UnitDelay(Block):
+    """y_k = u_{k-1} (y_0 = ``initial``): state-only output, breaks algebraic loops."""
+
+    u = Input("n", doc="signal")
+    y = Output("n", doc="signal one period ago")
+
+    def __init__(self, period: Any, n: int = 1, initial: Any = 0.0) -> None:
+        super().__init__(period=period)
+        self.n = int(n)
+        self.initial = _vector("UnitDelay", "initial", initial, self.n)
+
+    def initial_state(self) -> np.ndarray:
+        return self.initial.copy()
+
+    def output(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
+        return x
+
+    def update(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
+        return u[0].copy()
+
+
+class DiscreteLTI(Block):
+    """A linear filter from python-control, discretised for the block's period.
+
+    A continuous ``TransferFunction``/``StateSpace`` is discretised with
+    ``control.sample_system(sys, T, method)`` (ZOH by default: exact for inputs held over the
+    period, as a switching signal is); a discrete one must have ``dt == period``. A SISO
+    system can be applied to ``channels`` signals at once (the PCA filter of eq (19) acts on
+    each workspace coordinate).
+
+    Parameters
+    ----------
+    sys : control.TransferFunction or control.StateSpace
+        The filter.
+    period : float
+        Sample period, s.
+    channels : int
+        Number of independent channels for a SISO ``sys`` (input/output size).
+    method : str
+        ``control.sample_system`` method.
+    updated_output : bool
+        False: y_k = C x_k + D u_k (the textbook form). True: the output is computed from the
+        state *after* this tick's update, y_k = C x_{k+1} + D u_k, which is what the paper's
+        ``FiltFirstOrder`` returns (Appendix) — equivalent to the system (A, B, CA, CB + D).
+    x0 : array_like, optional
+        Initial state, (order,) or (order, channels); zero by default.
+    """
+
+    u = Input("n_in", doc="filter input")
+    y = Output("n_out", feedthrough=True, doc="filter output")
+
+    def __init__(
+        self,
+        sys: Any,
+        period: Any,
+        channels: int = 1,
+        method: str = "zoh",
+        updated_output: bool = False,
+        x0: Any = None,
+    ) -> None:
+        super().__init__(period=period)
+        T = float(self.period)
+        ss = control.ss(sys)
+        if ss.dt in (None, 0):
+            ss = control.sample_system(ss, T, method=method)
+        elif not np.isclose(ss.dt, T):
+            raise ParameterError(f"DiscreteLTI: system dt={ss.dt} differs from period {T}")
+        A, B, C, D = (np.asarray(m, dtype=float) for m in (ss.A, ss.B, ss.C, ss.D))
+        if updated_output:
+            C, D = C @ A, C @ B + D
+        self.channels = int(channels)
+        if self.channels > 1 and (B.shape[1] != 1 or C.shape[0] != 1):
+            raise ParameterError("DiscreteLTI: 'channels' > 1 needs a SISO system")
+        self.A, self.B, self.C, self.D = A, B, C, D
+        self.order = A.shape[0]
+        self.n_in = B.shape[1] * self.channels
+        self.n_out = C.shape[0] * self.channels
+        self.updated_output = bool(updated_output)
+        self.outputs = (Output("n_out", feedthrough=bool(np.any(D != 0)), name="y",
+                               doc="filter output"),)
+        shape = (self.order, self.channels)
+        self.x0 = np.zeros(shape) if x0 is None else np.asarray(x0, float).reshape(shape)
+        self._siso = self.channels > 1 or (B.shape[1] == 1 and C.shape[0] == 1)
+        if self._siso:
+            self._b = B[:, 0][:, None]
+            self._c = C[0]
+            self._d = float(D[0, 0])
+
+    def initial_state(self) -> np.ndarray:
+        return self.x0.copy()
+
+    def output(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
+        if self._siso:
+            return self._c @ x + self._d * u[0]
+        return self.C @ x[:, 0] + self.D @ u[0]
+
+    def update(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
+        if self._siso:
+            return self.A @ x + self._b * u[0]
+        return (self.A @ x[:, 0] + self.B @ u[0])[:, None]
+
+
+def _check_cutoff(block: str, alpha: float, period: Any) -> float:
+    from .core import as_period, check_positive
+
+    a = check_positive(block, "alpha", alpha)
+    T = float(as_period(period, f"{block} period"))
+    if T > 0.1 * np.pi / a:
+        raise ParameterError(
+            f"{block}: cutoff alpha={a} rad/s cannot be resolved with period T={T} s; "
+            f"Section 6 asks T << pi/alpha (here pi/alpha = {np.pi / a:.4g} s; "
+            "we require T <= 0.1 pi/alpha)"
+        )
+    return a
+
+
+class FirstOrderLowPass(DiscreteLTI):
+    """Unit-gain low-pass  ḟ = α(u − f): the SAA and RRS filters, eqs (15) and (27).
+
+    Discretised exactly (ZOH) for the period; the output is the updated state, as the
+    pseudo-code's ``FiltFirstOrder`` returns it.
+    """
+
+    def __init__(self, alpha: float, period: Any, n: int = 1, f0: Any = 0.0) -> None:
+        a = _check_cutoff("FirstOrderLowPass", alpha, period)
+        x0 = np.broadcast_to(np.asarray(f0, float), (n,)).reshape(1, n)
+        super().__init__(control.tf([a], [1.0, a]), period, channels=n, updated_output=True,
+                         x0=x0)
+        self.alpha = a
+
+
+class ButterworthLowPass2(DiscreteLTI):
+    """Second-order Butterworth  f̈ = −√2 α ḟ − α² f + α² u: the PCA filter, eq (19).
+
+    Discretised exactly (ZOH); output is the updated state's position, like
+    ``FiltSecondOrderPC``. Applied to each of ``n`` channels.
+    """
+
+    def __init__(self, alpha: float, period: Any, n: int = 3) -> None:
+        a = _check_cutoff("ButterworthLowPass2", alpha, period)
+        sys = control.ss([[0.0, 1.0], [-a * a, -np.sqrt(2) * a]], [[0.0], [a * a]],
+                         [[1.0, 0.0]], [[0.0]])
+        super().__init__(sys, period, channels=n, updated_output=True)
+        self.alpha = a

@@ -1,0 +1,292 @@
+"""Diagram: named blocks, wired port to port, validated before any run.
+
+A diagram is built like the figure it implements::
+
+    d = Diagram("loop")
+    d.add(ctrl=PD(...), plant=DoubleIntegrator(), sensor=ZeroOrderHold(2, period=0.005))
+    d.connect("plant.x", "sensor.u")
+    d.connect("sensor.y", "ctrl.x")
+    d.connect("ctrl.u", "plant.u")
+
+A diagram can stand as a block inside another one: ``expose_input``/``expose_output`` give it
+ports, and the simulator flattens the hierarchy (inner blocks are named ``"sub.inner"``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from blocks.core import Block, Input, Output, as_period
+
+from .errors import (
+    AlgebraicLoopError,
+    DiagramError,
+    MultipleDriversError,
+    ShapeMismatchError,
+    UnconnectedInputError,
+    UnknownPortError,
+)
+
+__all__ = ["Diagram", "FlatDiagram", "LeafPort"]
+
+
+@dataclass(frozen=True)
+class LeafPort:
+    """A port of a leaf block in a flattened diagram."""
+
+    block: str
+    port: str
+
+    def __str__(self) -> str:
+        return f"{self.block}.{self.port}"
+
+
+@dataclass
+class FlatDiagram:
+    """A validated, flattened diagram: leaf blocks by full name, and one driver per input.
+
+    Attributes
+    ----------
+    blocks : dict[str, Block]
+        Leaf blocks by full dotted name.
+    drivers : dict[LeafPort, LeafPort]
+        For every leaf input, the leaf output that drives it.
+    order : list[str]
+        Evaluation order inside a tick: blocks whose outputs are all state-only first, then
+        feedthrough blocks in dataflow order (ties broken by name, never by insertion).
+    """
+
+    blocks: dict[str, Block]
+    drivers: dict[LeafPort, LeafPort]
+    order: list[str]
+
+
+class Diagram:
+    """A set of named blocks and the connections between their ports.
+
+    Parameters
+    ----------
+    name : str
+        Name used in messages and in the results' metadata.
+    """
+
+    def __init__(self, name: str = "diagram") -> None:
+        self.name = name
+        self.blocks: dict[str, Block | Diagram] = {}
+        self._connections: list[tuple[str, str]] = []
+        self._in_exports: dict[str, list[str]] = {}
+        self._out_exports: dict[str, str] = {}
+
+    # -- building ---------------------------------------------------------------------------
+    def add(self, block: Block | Diagram | None = None, name: str | None = None, **named):
+        """Add blocks: ``d.add(blk, "name")`` or ``d.add(a=blk1, b=blk2)``.
+
+        Returns the block (or the last one) so that ``g = d.add(Gain(2), "g")`` reads well.
+        """
+        if block is not None:
+            if name is None:
+                raise DiagramError(f"{self.name}: d.add(block) needs a name")
+            named = {name: block, **named}
+        last = None
+        for key, blk in named.items():
+            if not isinstance(blk, (Block, Diagram)):
+                raise DiagramError(f"{self.name}: {key!r} is not a Block or Diagram: {blk!r}")
+            if not key.isidentifier():
+                raise DiagramError(f"{self.name}: block name {key!r} must be an identifier")
+            if key in self.blocks:
+                raise DiagramError(f"{self.name}: a block named {key!r} exists already")
+            if any(b is blk for b in self.blocks.values()):
+                raise DiagramError(f"{self.name}: the same block instance is added twice ({key!r})")
+            if isinstance(blk, Block):
+                blk.name = key
+            self.blocks[key] = blk
+            last = blk
+        return last
+
+    def connect(self, src: str, *dsts: str) -> None:
+        """Wire output ``src`` ("block.port") to one or more inputs; shapes must agree."""
+        if not dsts:
+            raise DiagramError(f"{self.name}: connect({src!r}) needs at least one destination")
+        src_shape = self._shape(src, "output")
+        for dst in dsts:
+            dst_shape = self._shape(dst, "input")
+            if src_shape != dst_shape:
+                raise ShapeMismatchError(
+                    f"{self.name}: cannot connect output {src!r} of shape {src_shape} to input "
+                    f"{dst!r} of shape {dst_shape}"
+                )
+            self._connections.append((src, dst))
+
+    def expose_input(self, name: str, *targets: str) -> None:
+        """Give the diagram an input ``name`` that feeds the inner inputs ``targets``."""
+        shapes = {self._shape(t, "input") for t in targets}
+        if len(shapes) != 1:
+            raise ShapeMismatchError(f"{self.name}: exposed input {name!r} feeds shapes {shapes}")
+        self._in_exports[name] = list(targets)
+
+    def expose_output(self, name: str, source: str) -> None:
+        """Give the diagram an output ``name`` taken from the inner output ``source``."""
+        self._shape(source, "output")
+        self._out_exports[name] = source
+
+    # -- port lookup (also what a parent diagram uses) --------------------------------------
+    @property
+    def inputs(self) -> tuple[Input, ...]:
+        """Exposed inputs as port declarations."""
+        return tuple(
+            Input(self._shape(t[0], "input"), name=n) for n, t in self._in_exports.items()
+        )
+
+    @property
+    def outputs(self) -> tuple[Output, ...]:
+        """Exposed outputs as port declarations."""
+        return tuple(
+            Output(self._shape(s, "output"), name=n) for n, s in self._out_exports.items()
+        )
+
+    def _split(self, path: str) -> tuple[str, str]:
+        blk, sep, port = path.partition(".")
+        if not sep or not port:
+            raise UnknownPortError(f"{self.name}: {path!r} is not of the form 'block.port'")
+        if blk not in self.blocks:
+            raise UnknownPortError(
+                f"{self.name}: no block {blk!r} (in {path!r}); blocks: {sorted(self.blocks)}"
+            )
+        return blk, port
+
+    def _shape(self, path: str, kind: str) -> tuple[int, ...]:
+        blk_name, port = self._split(path)
+        blk = self.blocks[blk_name]
+        if isinstance(blk, Diagram):
+            exports = blk._in_exports if kind == "input" else blk._out_exports
+            if port in exports:
+                inner = exports[port]
+                return blk._shape(inner[0] if kind == "input" else inner, kind)
+            if "." in port:
+                return blk._shape(port, kind)
+            raise UnknownPortError(
+                f"{self.name}: sub-diagram {blk_name!r} exposes no {kind} {port!r}; "
+                f"it exposes {sorted(exports)}"
+            )
+        try:
+            spec = blk.input_port(port) if kind == "input" else blk.output_port(port)
+        except KeyError as exc:
+            raise UnknownPortError(f"{self.name}: {exc.args[0]}") from None
+        return blk.port_shape(spec)
+
+    # -- flattening and validation ----------------------------------------------------------
+    def _leaves(self, prefix: str) -> dict[str, Block]:
+        out: dict[str, Block] = {}
+        for key, blk in self.blocks.items():
+            full = prefix + key
+            if isinstance(blk, Diagram):
+                out.update(blk._leaves(full + "."))
+            else:
+                out[full] = blk
+        return out
+
+    def _resolve_out(self, path: str, prefix: str) -> LeafPort:
+        blk_name, port = self._split(path)
+        blk = self.blocks[blk_name]
+        if isinstance(blk, Diagram):
+            inner = blk._out_exports.get(port, port)
+            return blk._resolve_out(inner, prefix + blk_name + ".")
+        return LeafPort(prefix + blk_name, port)
+
+    def _resolve_in(self, path: str, prefix: str) -> list[LeafPort]:
+        blk_name, port = self._split(path)
+        blk = self.blocks[blk_name]
+        if isinstance(blk, Diagram):
+            targets = blk._in_exports.get(port, [port])
+            return [lp for t in targets for lp in blk._resolve_in(t, prefix + blk_name + ".")]
+        return [LeafPort(prefix + blk_name, port)]
+
+    def _edges(self, prefix: str) -> list[tuple[LeafPort, LeafPort]]:
+        edges = []
+        for src, dst in self._connections:
+            s = self._resolve_out(src, prefix)
+            for d in self._resolve_in(dst, prefix):
+                edges.append((s, d))
+        for key, blk in self.blocks.items():
+            if isinstance(blk, Diagram):
+                edges.extend(blk._edges(prefix + key + "."))
+        return edges
+
+    def flatten(self) -> FlatDiagram:
+        """Validate and flatten the diagram.
+
+        Raises
+        ------
+        UnconnectedInputError, MultipleDriversError, AlgebraicLoopError, PeriodError
+            Each with a message naming the ports or blocks concerned.
+        """
+        blocks = self._leaves("")
+        for full, blk in blocks.items():
+            blk.name = full
+            if blk.period is not None:
+                blk.period = as_period(blk.period, f"period of block {full!r}")
+        drivers: dict[LeafPort, LeafPort] = {}
+        for src, dst in self._edges(""):
+            if dst in drivers:
+                raise MultipleDriversError(
+                    f"{self.name}: input {dst} is driven twice, by {drivers[dst]} and by {src}"
+                )
+            drivers[dst] = src
+        missing = [
+            str(LeafPort(full, p.name))
+            for full, blk in blocks.items()
+            for p in blk.inputs
+            if LeafPort(full, p.name) not in drivers
+        ]
+        if missing:
+            raise UnconnectedInputError(
+                f"{self.name}: unconnected input(s): {', '.join(missing)}"
+            )
+        return FlatDiagram(blocks, drivers, _evaluation_order(self.name, blocks, drivers))
+
+
+def _is_feedthrough(blk: Block) -> bool:
+    return any(p.feedthrough for p in blk.outputs)
+
+
+def _evaluation_order(
+    name: str, blocks: dict[str, Block], drivers: dict[LeafPort, LeafPort]
+) -> list[str]:
+    """Blocks with state-only outputs first (by name), then a topological order of the
+    feedthrough blocks over the "reads a feedthrough block" relation (ties by name)."""
+    ft = {b for b, blk in blocks.items() if _is_feedthrough(blk)}
+    deps: dict[str, dict[str, tuple[LeafPort, LeafPort]]] = {b: {} for b in ft}
+    for dst, src in drivers.items():
+        if dst.block in ft and src.block in ft:
+            deps[dst.block].setdefault(src.block, (src, dst))
+    order = sorted(b for b in blocks if b not in ft)
+    state: dict[str, int] = {}  # 1 = on the DFS stack, 2 = done
+    stack_path: list[str] = []
+
+    def visit(b: str) -> None:
+        state[b] = 1
+        stack_path.append(b)
+        for d in sorted(deps[b]):
+            if state.get(d) == 1:
+                cyc = stack_path[stack_path.index(d):] + [d]
+                hops = []
+                for reader, src_blk in zip(cyc[:-1], cyc[1:], strict=True):
+                    s, dd = deps[reader][src_blk]
+                    hops.insert(0, f"{s} -> {dd}")
+                raise AlgebraicLoopError(
+                    f"{name}: algebraic loop through direct-feedthrough ports: "
+                    + ", ".join(hops)
+                    + ". Break it with a block whose output depends only on its state "
+                    "(unit delay, integrator, plant)."
+                )
+            if state.get(d) is None:
+                visit(d)
+        stack_path.pop()
+        state[b] = 2
+        order.append(b)
+
+    for b in sorted(ft):
+        if state.get(b) is None:
+            visit(b)
+    return order
+

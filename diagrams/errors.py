@@ -1,0 +1,75 @@
+"""Exceptions of diagram validation and simulation, one type per fault."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from blocks.core import PeriodError
+
+__all__ = [
+    "DiagramError",
+    "UnknownPortError",
+    "ShapeMismatchError",
+    "UnconnectedInputError",
+    "MultipleDriversError",
+    "AlgebraicLoopError",
+    "PeriodError",
+    "SimulationError",
+    "NonFiniteValueError",
+]
+
+
+class DiagramError(ValueError):
+    """Base class: the diagram is not well formed; raised before any time is spent."""
+
+
+class UnknownPortError(DiagramError, KeyError):
+    """A port or block name that the diagram does not have."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0])
+
+
+class ShapeMismatchError(DiagramError):
+    """A connection between ports of different shapes (both ports named)."""
+
+
+class UnconnectedInputError(DiagramError):
+    """An input port that nothing drives."""
+
+
+class MultipleDriversError(DiagramError):
+    """An input port driven by more than one output."""
+
+
+class AlgebraicLoopError(DiagramError):
+    """A cycle of direct-feedthrough ports; the message gives the whole port path."""
+
+
+class SimulationError(RuntimeError):
+    """A failure during a run. The results logged up to the failing tick are attached.
+
+    Attributes
+    ----------
+    block : str
+        Name of the block that failed (or whose output was not finite).
+    time : float
+        Simulated time of the failure, s.
+    inputs : dict
+        The block's inputs at the failure, by port name.
+    results : diagrams.results.Results
+        Everything logged before the failure; it can be saved with ``results.save``.
+    """
+
+    def __init__(
+        self, message: str, block: str, time: float, inputs: dict[str, Any], results: Any
+    ) -> None:
+        super().__init__(message)
+        self.block = block
+        self.time = time
+        self.inputs = inputs
+        self.results = results
+
+
+class NonFiniteValueError(SimulationError):
+    """A NaN or infinity appeared in a logged output or a continuous state."""

@@ -1,0 +1,50 @@
+"""A minimal progress bar of simulated time, shown only on a terminal."""
+
+from __future__ import annotations
+
+import sys
+import time
+
+__all__ = ["Progress"]
+
+
+class Progress:
+    """Progress of a run in simulated seconds, on stderr.
+
+    Parameters
+    ----------
+    total : float
+        Simulated time at the end, s.
+    enabled : bool or None
+        None: only when stderr is a terminal.
+    """
+
+    def __init__(self, total: float, enabled: bool | None = None) -> None:
+        self.total = total
+        self.enabled = sys.stderr.isatty() if enabled is None else bool(enabled)
+        self._last = 0.0
+        self._t0 = time.perf_counter()
+        self._shown = False
+
+    def update(self, t: float) -> None:
+        """Redraw (at most 10 times per wall second)."""
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        if now - self._last < 0.1:
+            return
+        self._last = now
+        frac = min(t / self.total, 1.0) if self.total > 0 else 1.0
+        n = int(30 * frac)
+        sys.stderr.write(
+            f"\r[{'#' * n}{'.' * (30 - n)}] t={t:8.3f}/{self.total:.3f} s "
+            f"({now - self._t0:6.1f} s wall)"
+        )
+        sys.stderr.flush()
+        self._shown = True
+
+    def close(self) -> None:
+        """End the bar's line."""
+        if self._shown:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
