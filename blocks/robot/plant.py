@@ -1,0 +1,149 @@
+"""Robot blocks of Fig. 1: the plant (forward dynamics) and the joint controller (Section 7.3 (i)).
+
+Both take the full chain (n = 6 for the PUMA-560; the spray task holds joint 6 with
+``q̇_d6 = 0``) and call the chain's compiled CasADi Functions through `CompiledFunction`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from ..compiled import CompiledFunction
+from ..core import Block, Input, Output, ParameterError, check_positive
+from .dh import SerialChain
+
+__all__ = ["RobotPlant", "InverseDynamicsJointController"]
+
+
+def _joint_vector(block: str, name: str, value: Any, n: int) -> np.ndarray:
+    arr = np.zeros(n) if value is None else np.asarray(value, dtype=float).ravel()
+    if arr.shape != (n,):
+        raise ParameterError(f"{block}: parameter {name!r} must have length {n}, "
+                             f"got shape {np.shape(value)}")
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError(f"{block}: parameter {name!r} must be finite, got {arr.tolist()}")
+    return arr.copy()
+
+
+class RobotPlant(Block):
+    """The robot: ``d/dt [q, q̇] = [q̇, M(q)⁻¹ (tau − h(q, q̇))]`` (continuous).
+
+    Parameters
+    ----------
+    chain : SerialChain
+        The manipulator model (e.g. `blocks.robot.puma560.puma560`).
+    q0, qd0 : array_like (n,), optional
+        Initial joint positions (rad or m) and velocities; default zeros.
+    friction, motor_inertia : bool, optional
+        Override the chain's dynamics flags (see `SerialChain.rne`).
+    native : bool or None
+        Evaluate a C-compiled copy of the forward dynamics (`blocks.compiled.jit_compile`):
+        ~1 µs instead of ~9 µs per call; None (default): by the function's size.
+
+    Notes
+    -----
+    State ``x = [q, q̇]`` (2n). Outputs are the state, so they are not direct feedthrough:
+    the plant breaks the control loop.
+    """
+
+    tau = Input("n", doc="joint torques (forces for prismatic joints)", unit="N m")
+    q = Output("n", feedthrough=False, doc="joint positions", unit="rad")
+    qd = Output("n", feedthrough=False, doc="joint velocities", unit="rad/s")
+
+    def __init__(
+        self,
+        chain: SerialChain,
+        q0: Sequence[float] | np.ndarray | None = None,
+        qd0: Sequence[float] | np.ndarray | None = None,
+        *,
+        friction: bool | None = None,
+        motor_inertia: bool | None = None,
+        native: bool | None = None,
+    ) -> None:
+        super().__init__(period=None)
+        if not isinstance(chain, SerialChain):
+            raise ParameterError(f"RobotPlant: parameter 'chain' must be a SerialChain, "
+                                 f"got {type(chain).__name__}")
+        self.chain = chain
+        self.n = chain.n
+        self.q0 = _joint_vector("RobotPlant", "q0", q0, self.n)
+        self.qd0 = _joint_vector("RobotPlant", "qd0", qd0, self.n)
+        fd = chain.forward_dynamics_function(friction=friction, motor_inertia=motor_inertia)
+        self.native = native
+        self._fd = CompiledFunction(fd, jit=self.native)
+        self._q, self._qd, self._tau = self._fd.args
+        self._qdd = self._fd.res[0]
+
+    def initial_state(self) -> np.ndarray:
+        return np.concatenate([self.q0, self.qd0])
+
+    def output(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> tuple[np.ndarray, ...]:
+        n = self.n
+        return x[:n].copy(), x[n:].copy()
+
+    def derivative(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
+        n = self.n
+        self._q[...] = x[:n]
+        self._qd[...] = x[n:]
+        self._tau[...] = u[0]
+        self._fd.trigger()
+        return np.concatenate((x[n:], self._qdd))
+
+
+class InverseDynamicsJointController(Block):
+    """Joint controller of Section 7.3 (i): ``q̈_dj = K_dj (q̇_d − q̇)``, ``tau = RNE(q, q̇, q̈_dj)``.
+
+    Parameters
+    ----------
+    chain : SerialChain
+        The model used for the inverse dynamics.
+    kd : float
+        ``K_dj`` (1/s), > 0; the paper uses 100.
+    period : float, optional
+        Sample period (s); None (default) for a continuous controller.
+    friction, motor_inertia : bool, optional
+        Override the chain's dynamics flags.
+    native : bool or None
+        Evaluate a C-compiled copy of the RNE (`blocks.compiled.jit_compile`);
+        None (default): by the function's size.
+    """
+
+    qd_d = Input("n", doc="desired joint velocities", unit="rad/s")
+    q = Input("n", doc="measured joint positions", unit="rad")
+    qd = Input("n", doc="measured joint velocities", unit="rad/s")
+    tau = Output("n", feedthrough=True, doc="joint torques", unit="N m")
+
+    def __init__(
+        self,
+        chain: SerialChain,
+        kd: float = 100.0,
+        period: Any = None,
+        *,
+        friction: bool | None = None,
+        motor_inertia: bool | None = None,
+        native: bool | None = None,
+    ) -> None:
+        super().__init__(period=period)
+        if not isinstance(chain, SerialChain):
+            raise ParameterError(f"InverseDynamicsJointController: parameter 'chain' must be a "
+                                 f"SerialChain, got {type(chain).__name__}")
+        self.chain = chain
+        self.n = chain.n
+        self.kd = check_positive("InverseDynamicsJointController", "kd", kd)
+        rne = chain.inverse_dynamics_function(friction=friction, motor_inertia=motor_inertia)
+        self.native = native
+        self._rne = CompiledFunction(rne, jit=self.native)
+        self._q, self._qd, self._qdd = self._rne.args
+        self._tau = self._rne.res[0]
+
+    def output(self, t: float, x: Any, u: list[np.ndarray]) -> np.ndarray:
+        qd_d, q, qd = u
+        self._q[...] = q
+        self._qd[...] = qd
+        np.subtract(qd_d, qd, out=self._qdd)
+        self._qdd *= self.kd
+        self._rne.trigger()
+        return self._tau.copy()
