@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from .core import Block, Input, Output, ParameterError
+from .core import Block, Input, Output, ParameterError, check_size
 
 __all__ = ["Gain", "Sum", "Product", "Saturation", "Relay"]
 
@@ -34,7 +34,7 @@ class Gain(Block):
             self.m, self.n = k.shape
             self._mat = True
         elif k.ndim == 0:
-            self.m = self.n = int(n)
+            self.m = self.n = check_size("Gain", "n", n)
             self._mat = False
         else:
             raise ParameterError(f"Gain: 'k' must be a scalar or a matrix, got shape {k.shape}")
@@ -61,11 +61,13 @@ class Sum(Block):
         super().__init__(period=period)
         if not signs or set(signs) - {"+", "-"}:
             raise ParameterError(f"Sum: 'signs' must be a string of + and -, got {signs!r}")
-        self.signs, self.n = signs, int(n)
+        self.signs, self.n = signs, check_size("Sum", "n", n)
         self.inputs = tuple(Input("n", name=f"u{i + 1}") for i in range(len(signs)))
         self._s = [1.0 if c == "+" else -1.0 for c in signs]
 
     def output(self, t: float, x: None, u: list[np.ndarray]) -> np.ndarray:
+        if self.signs == "++":
+            return u[0] + u[1]
         y = self._s[0] * u[0]
         for s, v in zip(self._s[1:], u[1:], strict=True):
             y = y + v if s > 0 else y - v
@@ -113,7 +115,7 @@ class Saturation(Block):
 
     def __init__(self, lower: Any, upper: Any, n: int = 1, period: Any = None) -> None:
         super().__init__(period=period)
-        self.n = int(n)
+        self.n = check_size("Saturation", "n", n)
         self.lower = np.broadcast_to(np.asarray(lower, float), (self.n,)).copy()
         self.upper = np.broadcast_to(np.asarray(upper, float), (self.n,)).copy()
         if np.isnan(self.lower).any() or np.isnan(self.upper).any() or (
@@ -142,6 +144,11 @@ class Relay(Block):
     ) -> None:
         super().__init__(period=period)
         self.threshold, self.on, self.off = float(threshold), float(on), float(off)
+        for name in ("threshold", "on", "off"):
+            if not np.isfinite(getattr(self, name)):
+                raise ParameterError(
+                    f"Relay: parameter {name!r} must be finite, got {getattr(self, name)!r}"
+                )
         self._on = np.array([self.on])
         self._off = np.array([self.off])
 

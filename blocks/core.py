@@ -50,6 +50,7 @@ __all__ = [
     "as_period",
     "check_positive",
     "check_nonnegative",
+    "check_size",
 ]
 
 #: Periods are resolved to fractions of a second with at most this denominator (1 ns).
@@ -122,6 +123,18 @@ def check_nonnegative(block: str, name: str, value: Any) -> float:
     if not (math.isfinite(v) and v >= 0):
         raise ParameterError(f"{block}: parameter {name!r} must be finite and >= 0, got {value!r}")
     return v
+
+
+def check_size(block: str, name: str, value: Any) -> int:
+    """Return ``value`` as an int, refusing anything that is not a whole number >= 1."""
+    try:
+        n = int(value)
+        ok = n == value and n >= 1 and not isinstance(value, bool)
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise ParameterError(f"{block}: parameter {name!r} must be an integer >= 1, got {value!r}")
+    return n
 
 
 @dataclass(frozen=True)
@@ -219,6 +232,14 @@ class Block:
 
     def finalize(self, x: Any) -> None:
         """Called once when a run ends, on success or failure: free external resources."""
+
+    def summarize(self, logs: dict[str, tuple[np.ndarray, np.ndarray]]) -> dict[str, Any] | None:
+        """After a successful run: a JSON-able summary from the block's own logged outputs.
+
+        ``logs`` maps each logged output port name to ``(t, values)``. The result (if not
+        None) is stored in ``Results.summary[block name]``. Warnings may be issued here.
+        """
+        return None
 
     # -- what the framework asks ------------------------------------------------------------
     @property

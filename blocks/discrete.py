@@ -7,7 +7,7 @@ from typing import Any
 import control
 import numpy as np
 
-from .core import Block, Input, Output, ParameterError
+from .core import Block, Input, Output, ParameterError, check_size
 
 __all__ = [
     "DiscreteIntegrator",
@@ -39,7 +39,7 @@ class DiscreteIntegrator(Block):
 
     def __init__(self, period: Any, n: int = 1, x0: Any = 0.0) -> None:
         super().__init__(period=period)
-        self.n = int(n)
+        self.n = check_size("DiscreteIntegrator", "n", n)
         self.x0 = _vector("DiscreteIntegrator", "x0", x0, self.n)
         self._T = float(self.period)
 
@@ -67,7 +67,7 @@ class DiscreteDerivative(Block):
 
     def __init__(self, period: Any, n: int = 1, initial: Any = None) -> None:
         super().__init__(period=period)
-        self.n = int(n)
+        self.n = check_size("DiscreteDerivative", "n", n)
         self.initial = None if initial is None else _vector("DiscreteDerivative", "initial",
                                                            initial, self.n)
         self._T = float(self.period)
@@ -90,7 +90,7 @@ class ZeroOrderHold(Block):
 
     def __init__(self, period: Any, n: int = 1) -> None:
         super().__init__(period=period)
-        self.n = int(n)
+        self.n = check_size("ZeroOrderHold", "n", n)
 
     def output(self, t: float, x: None, u: list[np.ndarray]) -> np.ndarray:
         return u[0].copy()
@@ -104,7 +104,7 @@ class UnitDelay(Block):
 
     def __init__(self, period: Any, n: int = 1, initial: Any = 0.0) -> None:
         super().__init__(period=period)
-        self.n = int(n)
+        self.n = check_size("UnitDelay", "n", n)
         self.initial = _vector("UnitDelay", "initial", initial, self.n)
 
     def initial_state(self) -> np.ndarray:
@@ -164,9 +164,11 @@ class DiscreteLTI(Block):
         elif not np.isclose(ss.dt, T):
             raise ParameterError(f"DiscreteLTI: system dt={ss.dt} differs from period {T}")
         A, B, C, D = (np.asarray(m, dtype=float) for m in (ss.A, ss.B, ss.C, ss.D))
-        if updated_output:
+        self._C0, self._D0 = C, D
+        self._c0, self._d0 = C[0], float(D[0, 0])
+        if updated_output:  # the equivalent textbook system, for feedthrough and docs
             C, D = C @ A, C @ B + D
-        self.channels = int(channels)
+        self.channels = check_size("DiscreteLTI", "channels", channels)
         if self.channels > 1 and (B.shape[1] != 1 or C.shape[0] != 1):
             raise ParameterError("DiscreteLTI: 'channels' > 1 needs a SISO system")
         self.A, self.B, self.C, self.D = A, B, C, D
@@ -177,7 +179,11 @@ class DiscreteLTI(Block):
         self.outputs = (Output("n_out", feedthrough=bool(np.any(D != 0)), name="y",
                                doc="filter output"),)
         shape = (self.order, self.channels)
-        self.x0 = np.zeros(shape) if x0 is None else np.asarray(x0, float).reshape(shape)
+        self.x0 = np.zeros(shape) if x0 is None else np.asarray(x0, float)
+        if self.x0.size != self.order * self.channels or not np.isfinite(self.x0).all():
+            raise ParameterError(f"DiscreteLTI: 'x0' must be {shape} finite values, got {x0!r}")
+        self.x0 = self.x0.reshape(shape)
+        self._memo: tuple[Any, Any, np.ndarray] | None = None
         self._siso = self.channels > 1 or (B.shape[1] == 1 and C.shape[0] == 1)
         if self._siso:
             self._b = B[:, 0][:, None]
@@ -187,15 +193,26 @@ class DiscreteLTI(Block):
     def initial_state(self) -> np.ndarray:
         return self.x0.copy()
 
+    def _next(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        memo = self._memo  # pure cache: output() and update() of one tick share x_{k+1}
+        if memo is not None and memo[0] is x and memo[1] is u:
+            return memo[2]
+        xn = self.A.dot(x) + (self._b * u if self._siso else self.B.dot(u)[:, None])
+        self._memo = (x, u, xn)
+        return xn
+
     def output(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
+        if self.updated_output:  # y = C_orig x_{k+1} + D_orig u
+            xn = self._next(x, u[0])
+            if self._siso:
+                return self._c0.dot(xn) + self._d0 * u[0]
+            return self._C0.dot(xn[:, 0]) + self._D0.dot(u[0])
         if self._siso:
-            return self._c @ x + self._d * u[0]
-        return self.C @ x[:, 0] + self.D @ u[0]
+            return self._c.dot(x) + self._d * u[0]
+        return self.C.dot(x[:, 0]) + self.D.dot(u[0])
 
     def update(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
-        if self._siso:
-            return self.A @ x + self._b * u[0]
-        return (self.A @ x[:, 0] + self.B @ u[0])[:, None]
+        return self._next(x, u[0])
 
 
 def _check_cutoff(block: str, alpha: float, period: Any) -> float:
@@ -221,6 +238,7 @@ class FirstOrderLowPass(DiscreteLTI):
 
     def __init__(self, alpha: float, period: Any, n: int = 1, f0: Any = 0.0) -> None:
         a = _check_cutoff("FirstOrderLowPass", alpha, period)
+        n = check_size("FirstOrderLowPass", "n", n)
         x0 = np.broadcast_to(np.asarray(f0, float), (n,)).reshape(1, n)
         super().__init__(control.tf([a], [1.0, a]), period, channels=n, updated_output=True,
                          x0=x0)
@@ -236,6 +254,7 @@ class ButterworthLowPass2(DiscreteLTI):
 
     def __init__(self, alpha: float, period: Any, n: int = 3) -> None:
         a = _check_cutoff("ButterworthLowPass2", alpha, period)
+        n = check_size("ButterworthLowPass2", "n", n)
         sys = control.ss([[0.0, 1.0], [-a * a, -np.sqrt(2) * a]], [[0.0], [a * a]],
                          [[1.0, 0.0]], [[0.0]])
         super().__init__(sys, period, channels=n, updated_output=True)
