@@ -1,0 +1,122 @@
+"""Per-call cost of constraint evaluation and of the u+ bound checks.
+
+Run: /work/venv/bin/python bench/constraints.py
+
+* PCA: the 4 canvas planes of eqs (32)-(35) in R^3.
+* RRS-sized: the 18 constraints of eqs (36)-(39) in R^5 on a stand-in kinematic chain
+  (a standard-DH chain with PUMA-like lengths, built here; not the project's robot model).
+* Bound functions (eqs 22-23, 30-31) with 1 and 2 active constraints, the compiled checks
+  PCBoundCheck / RRBoundCheck, BoundMonitor.record and the SAA constraints (11)-(12).
+"""
+
+from __future__ import annotations
+
+import math
+import timeit
+
+import casadi as ca
+import numpy as np
+
+from blocks.constraints import BoundMonitor, PCBoundCheck, RRBoundCheck, pc_bound, rr_bound
+from blocks.constraints.section7 import pca_canvas, rrs_constraints, sigma_SA_J, sigma_SA_W
+
+
+def per_call_us(fn, number: int) -> float:
+    """Best of 3 repeats, µs per call."""
+    return min(timeit.repeat(fn, number=number, repeat=3)) / number * 1e6
+
+
+def stand_in_chain(q: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """Link end-points (3 x 6) and tool angle β of a 5-joint standard-DH chain (stand-in)."""
+    a = [0.0, 0.4318, 0.0203, 0.0, 0.0]
+    d = [0.0, 0.0, 0.15005, 0.4318, 0.0]
+    al = [math.pi / 2, 0.0, -math.pi / 2, math.pi / 2, -math.pi / 2]
+    T = ca.SX.eye(4)
+    origins = []
+    for i in range(5):
+        ct, st = ca.cos(q[i]), ca.sin(q[i])
+        ca_, sa = math.cos(al[i]), math.sin(al[i])
+        A = ca.vertcat(
+            ca.horzcat(ct, -st * ca_, st * sa, a[i] * ct),
+            ca.horzcat(st, ct * ca_, -ct * sa, a[i] * st),
+            ca.horzcat(0, sa, ca_, d[i]),
+            ca.horzcat(0, 0, 0, 1),
+        )
+        T = ca.mtimes(T, A)
+        origins.append(T[:3, 3])
+    z6 = T[:3, 2]
+    nozzle = T[:3, 3] + 0.2 * z6
+    pts = ca.horzcat(*origins, nozzle)
+    beta = ca.acos(ca.fmin(ca.fmax(z6[0], -1), 1))
+    return pts, beta
+
+
+def row(label: str, fn, number: int) -> None:
+    """Print one timing line."""
+    print(f"  {label:<58s} {per_call_us(fn, number):7.2f}")
+
+
+def main() -> None:
+    rng = np.random.default_rng(0)
+    n, m = 50_000, 20_000
+    print("ConstraintSet (compiled, bound buffers), µs per call")
+    pca = pca_canvas()
+    p, pd = np.array([0.78, 0.06, 0.1]), np.array([0.0, 0.5, 0.1])
+    row("PCA 4 planes in R^3: evaluate (sigma, grad, phi, active, k)",
+        lambda: pca.evaluate(p, pd), n)
+    row("PCA: hessians", lambda: pca.hessians(p), n)
+    row("PCA: curvature v^T H_i v", lambda: pca.curvature(p, pd), n)
+
+    qs = ca.SX.sym("q", 5)
+    pts, beta = stand_in_chain(qs)
+    rrs = rrs_constraints(qs, pts, beta, y_e=0.3, y_f=-0.3)
+    q = np.array([-0.316, 1.368, -3.821, -0.401, 0.923])
+    qd = rng.normal(size=5) * 0.3
+    row("RRS 18 constraints in R^5 (stand-in chain): evaluate", lambda: rrs.evaluate(q, qd), n)
+    row("RRS: hessians", lambda: rrs.hessians(q), n)
+    row("RRS: curvature v^T H_i v", lambda: rrs.curvature(q, qd), n)
+    raw = rrs._eval.fn
+    row("(RRS evaluate as a plain casadi call with numpy args)", lambda: raw(q, qd), 20_000)
+
+    print("Bounds (eqs 22-23, 30-31), µs per call")
+    z3 = np.zeros(3)
+    g1 = np.array([[0.0], [1.0], [0.0]])
+    g2 = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    h1 = np.zeros((1, 3, 3))
+    pr, prd, prdd = np.array([0.78, 0.1, 0.2]), np.array([0, 0.5, 0.1]), z3
+    row("pc_bound h=1 (Hessians)",
+        lambda: pc_bound(g1, h1, 0.03, 20.0, pr, prd, prdd, p, pd), m)
+    row("pc_bound h=2 (curvature)",
+        lambda: pc_bound(g2, None, 0.03, 20.0, pr, prd, prdd, p, pd, curvature=z3[:2]), m)
+    p_act = np.array([0.78, 0.08, 0.19])
+    pc_check = PCBoundCheck(pca, 20.0)
+    row("PCBoundCheck canvas, a+c active (compiled, all in)",
+        lambda: pc_check(pr, prd, prdd, p_act, pd), m)
+    row("PCBoundCheck canvas, none active", lambda: pc_check(pr, prd, prdd, p, 0 * pd), m)
+    B = np.zeros((5, 5))
+    B[:, :2] = np.linalg.qr(rng.normal(size=(5, 2)))[0]
+    base = rng.normal(size=5) * 0.1
+    G5 = rng.normal(size=(5, 2))
+    h5 = np.zeros((1, 5, 5))
+    row("rr_bound h=1 (Hessians)", lambda: rr_bound(G5[:, :1], h5, 0.1, 20.0, qd, B, base), m)
+    row("rr_bound h=2 (curvature)",
+        lambda: rr_bound(G5, None, 0.1, 20.0, qd, B, base, curvature=np.zeros(2)), m)
+    rrs_t = rrs_constraints(qs, pts, beta)  # the paper's values: q3 is 0.45 % from its limit
+    qd_t = np.array([0.3, 0.1, -0.3, 0.1, 0.0])
+    names = rrs_t.active_names(rrs_t.evaluate(q, qd_t).active)
+    rr_check = RRBoundCheck(rrs_t, 20.0)
+    row(f"RRBoundCheck RRS, {'+'.join(names) or 'none'} active (compiled, all in)",
+        lambda: rr_check(q, qd_t, B, base), m)
+    mon = BoundMonitor("bench", period=0.0005)
+    names_a = ("a",)
+    k = iter(range(10**9))
+    row("BoundMonitor.record", lambda: mon.record(next(k) * 5e-4, 0.1, 0.15, names_a), m)
+
+    print("SAA constraints (eqs 11-12), µs per call")
+    v3, v5 = np.array([0.3, 0.4, 0.1]), rng.normal(size=5)
+    row("sigma_SA_W", lambda: sigma_SA_W(v3, 0.6), n)
+    row("sigma_SA_J", lambda: sigma_SA_J(v5, 1.0), n)
+
+
+if __name__ == "__main__":
+    main()

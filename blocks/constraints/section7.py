@@ -1,0 +1,293 @@
+"""The constraints of the paper's simulation, Section 7.1, with the Section 7.3 values as defaults.
+
+* SAA velocity constraints, eqs (11)-(12): `sigma_SA_W`, `sigma_SA_J` (plain NumPy, per tick).
+* PCA canvas, eqs (32)-(35): planes a, b (vertical) and c, d (horizontal) on p*_ref —
+  `pca_canvas`.
+* RRS, eqs (36)-(39): side planes e, f for every link end-point p_1..p_6 (p1e..p6e,
+  p1f..p6f), normalised joint limits q1..q5 and the tool orientation ``or`` — `rrs_constraints`.
+  The robot model is an argument (SX expressions of q), so this module does not depend on it.
+
+p_1 (the end-point of link 1, DH origin o1) is static: σ_p1e and σ_p1f do not depend on q, so
+their gradient is zero and φ = σ is constant. `ConstraintSet` keeps them (the paper's 18
+constraints) when they hold — they can never become active — and refuses them when violated
+(no motion could fix it); see `blocks.constraints.constraint`.
+
+If two end-points coincide (e.g. p_5 = p_4 when both are taken at the wrist centre), their
+plane constraints are the same function of q: they become active together with identical
+gradients. The switching law is unaffected (k is normalised), but the bound check of
+`blocks.constraints.bounds` reports the pair as linearly dependent (transversality failure,
+both names), as eq (30) is then undefined.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import casadi as ca
+import numpy as np
+
+from blocks.constraints.constraint import Constraint, ConstraintSet
+from blocks.core import ParameterError
+
+__all__ = [
+    "Q_MID",
+    "DQ_MAX",
+    "sigma_SA_W",
+    "sigma_SA_J",
+    "pca_canvas",
+    "rrs_constraints",
+    "PCA_NAMES",
+    "rrs_names",
+]
+
+#: Mid joint positions q_mid of joints 1..5, rad (Section 7.3 xii).
+Q_MID = (0.0, math.pi / 2, -math.pi / 2, math.pi / 6, 0.0)
+#: Joint maximum ranges of motion Δq_max of joints 1..5, rad (Section 7.3 xii, ref. [23]).
+DQ_MAX = (5.55, 4.643, 4.521, 4.887, 3.491)
+#: Names of the PCA canvas constraints, eqs (32)-(35).
+PCA_NAMES = ("a", "b", "c", "d")
+
+
+# ------------------------------------------------------------------------------- SAA (11-12)
+def sigma_SA_W(pd_dot: np.ndarray, pdot_max: float) -> float:  # noqa: N802 (paper's name)
+    """Workspace speed constraint σ_SA,W = ||ṗ_d||₂ − ṗ_max, eq (11).
+
+    Parameters
+    ----------
+    pd_dot : array_like (m,)
+        Desired workspace velocity ṗ_d, m/s.
+    pdot_max : float
+        Maximum workspace speed ṗ_max, m/s (0.6 in Section 7.3 v).
+
+    Returns
+    -------
+    float
+        Positive iff the constraint is violated.
+    """
+    v = np.asarray(pd_dot, dtype=float)
+    return math.sqrt(float(v @ v)) - pdot_max
+
+
+def sigma_SA_J(qd_dot: np.ndarray, qdot_max: float | np.ndarray) -> np.ndarray:  # noqa: N802
+    """Joint speed constraints σ_SA,Ji = |q̇_d,i| − q̇_max,i, eq (12).
+
+    Parameters
+    ----------
+    qd_dot : array_like (n,)
+        Desired joint velocities q̇_d, rad/s.
+    qdot_max : float or array_like (n,)
+        Maximum joint speeds q̇_max,i, rad/s (1 for every joint in Section 7.3 v).
+
+    Returns
+    -------
+    ndarray (n,)
+        One value per joint, positive iff that joint's limit is violated.
+    """
+    return np.abs(np.asarray(qd_dot, dtype=float)) - qdot_max
+
+
+# ------------------------------------------------------------------------------ validation
+def _finite(where: str, name: str, value: float) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError) as exc:
+        msg = f"{where}: parameter {name!r} must be a number, got {value!r}"
+        raise ParameterError(msg) from exc
+    if not math.isfinite(v):
+        raise ParameterError(f"{where}: parameter {name!r} must be finite, got {value!r}")
+    return v
+
+
+def _positive_vector(where: str, name: str, value: float | Sequence[float], n: int) -> np.ndarray:
+    """A scalar (broadcast) or a length-n vector of finite values > 0."""
+    arr = np.atleast_1d(np.asarray(value, dtype=float))
+    if arr.ndim != 1 or arr.size not in (1, n):
+        raise ParameterError(
+            f"{where}: parameter {name!r} must be a scalar or have length {n}, got shape "
+            f"{np.shape(value)}"
+        )
+    if not np.all(np.isfinite(arr) & (arr > 0)):
+        raise ParameterError(f"{where}: parameter {name!r} must be finite and > 0, got {value!r}")
+    return np.broadcast_to(arr, (n,)).copy()
+
+
+def _vector(where: str, name: str, value: Sequence[float], n: int) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (n,):
+        raise ParameterError(
+            f"{where}: parameter {name!r} must have length {n}, got shape {arr.shape}"
+        )
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError(f"{where}: parameter {name!r} must be finite, got {value!r}")
+    return arr
+
+
+def _symbol_vector(where: str, name: str, x: ca.SX | None, n: int, default: str) -> ca.SX:
+    if x is None:
+        return ca.SX.sym(default, n)
+    if not isinstance(x, ca.SX) or x.shape != (n, 1) or not x.is_valid_input():
+        raise ParameterError(
+            f"{where}: {name!r} must be an SX symbol vector of {n} elements (ca.SX.sym), got "
+            f"{getattr(x, 'shape', type(x).__name__)}"
+        )
+    return x
+
+
+# ----------------------------------------------------------------------------- PCA (32-35)
+def pca_canvas(
+    p: ca.SX | None = None,
+    y_a: float = 0.07,
+    y_b: float = -0.37,
+    z_c: float = 0.177,
+    z_d: float = -0.123,
+    K_PC: float | Sequence[float] = 0.03,
+) -> ConstraintSet:
+    """The canvas planes a, b, c, d of the PCA on p*_ref = [x y z]ᵀ, eqs (32)-(35).
+
+    σ_a = y − y_a, σ_b = −(y − y_b), σ_c = z − z_c, σ_d = −(z − z_d).
+
+    Parameters
+    ----------
+    p : casadi.SX (3,), optional
+        Symbol vector of p*_ref; a new ``SX.sym("p_ref_star", 3)`` when None.
+    y_a, y_b : float
+        Vertical planes, m (Section 7.3 x: 0.07, −0.37); y_a > y_b.
+    z_c, z_d : float
+        Horizontal planes, m (0.177, −0.123); z_c > z_d.
+    K_PC : float or sequence of 4
+        Approaching parameters K_PC,i, s (0.03, Section 7.3 iv), in the order a, b, c, d.
+
+    Returns
+    -------
+    ConstraintSet
+        Names ``a, b, c, d`` on x = p.
+
+    Raises
+    ------
+    ParameterError
+        Non-finite planes, y_a <= y_b, z_c <= z_d, or a bad K_PC; the message names it.
+    """
+    where = "pca_canvas"
+    p = _symbol_vector(where, "p", p, 3, "p_ref_star")
+    ya, yb = _finite(where, "y_a", y_a), _finite(where, "y_b", y_b)
+    zc, zd = _finite(where, "z_c", z_c), _finite(where, "z_d", z_d)
+    if not ya > yb:
+        raise ParameterError(f"{where}: parameter 'y_a' ({ya}) must be greater than 'y_b' ({yb})")
+    if not zc > zd:
+        raise ParameterError(f"{where}: parameter 'z_c' ({zc}) must be greater than 'z_d' ({zd})")
+    K = _positive_vector(where, "K_PC", K_PC, 4)
+    y, z = p[1], p[2]
+    sig = (y - ya, -(y - yb), z - zc, -(z - zd))
+    cons = [Constraint(nm, s, p, k) for nm, s, k in zip(PCA_NAMES, sig, K, strict=True)]
+    return ConstraintSet(cons, p, name="pca")
+
+
+# ----------------------------------------------------------------------------- RRS (36-39)
+def rrs_names(n_points: int = 6, n_joints: int = 5) -> tuple[str, ...]:
+    """Constraint names of `rrs_constraints`, in order: p{i}e, p{i}f, q{i}, or."""
+    return (
+        tuple(f"p{i}e" for i in range(1, n_points + 1))
+        + tuple(f"p{i}f" for i in range(1, n_points + 1))
+        + tuple(f"q{i}" for i in range(1, n_joints + 1))
+        + ("or",)
+    )
+
+
+def rrs_constraints(
+    q: ca.SX,
+    points: ca.SX,
+    beta: ca.SX,
+    y_e: float = 0.01,
+    y_f: float = -0.26,
+    K_planes: float | Sequence[float] = 0.1,
+    q_mid: Sequence[float] = Q_MID,
+    dq_max: Sequence[float] = DQ_MAX,
+    K_joints: float | Sequence[float] = 0.1,
+    beta_max: float = 0.5,
+    K_or: float = 0.03,
+) -> ConstraintSet:
+    """The C-space constraints of the RRS, eqs (36)-(39), on the joint vector q.
+
+    σ_pie = y_i − y_e, σ_pif = −(y_i − y_f) (eqs 36-37) for each link end-point p_i;
+    σ_qi = −1 + |q_norm,i| with q_norm,i = (q_i − q_mid,i)/(Δq_max,i/2) (eq 38);
+    σ_or = β − β_max (eq 39).
+
+    Parameters
+    ----------
+    q : casadi.SX (n,)
+        Joint symbol vector (n = 5 for the PUMA-560 with joint 6 held).
+    points : casadi.SX (3, P)
+        Link end-points p_1..p_P as columns, SX expressions of q (P = 6 in Section 7.1.3;
+        a static point, like p_1, may be constant).
+    beta : casadi.SX scalar
+        Angle between the tool axis and the painted surface's normal, an expression of q.
+    y_e, y_f : float
+        Side planes, m (Section 7.3 xi: 0.01, −0.26); y_e > y_f.
+    K_planes : float or sequence of 2P
+        K_RR for p1e..pPe then p1f..pPf, s (0.1).
+    q_mid : sequence of n
+        Mid joint positions, rad (default `Q_MID`).
+    dq_max : sequence of n
+        Joint maximum ranges of motion Δq_max, rad, > 0 (default `DQ_MAX`).
+    K_joints : float or sequence of n
+        K_RR,qi, s (0.1).
+    beta_max : float
+        Maximum tool angle β_max, rad, in (0, π] (0.5).
+    K_or : float
+        K_RR,or, s (0.03).
+
+    Returns
+    -------
+    ConstraintSet
+        Names p1e..pPe, p1f..pPf, q1..qn, or (2P + n + 1 = 18 for the paper) on x = q.
+
+    Raises
+    ------
+    ParameterError
+        A bad shape or value; the message names the parameter. Also a static end-point
+        that violates its side plane (see the module docstring).
+    """
+    where = "rrs_constraints"
+    if not isinstance(q, ca.SX) or q.size2() != 1 or not q.is_valid_input():
+        raise ParameterError(f"{where}: 'q' must be an SX symbol vector (ca.SX.sym)")
+    n = q.size1()
+    try:
+        pts = ca.SX(points)
+    except (TypeError, NotImplementedError, RuntimeError) as exc:
+        raise ParameterError(f"{where}: 'points' must be a 3 x P casadi SX matrix") from exc
+    if pts.size1() != 3 or pts.size2() < 1:
+        raise ParameterError(
+            f"{where}: parameter 'points' must be 3 x P (columns p_1..p_P), got {pts.shape}"
+        )
+    P = pts.size2()
+    try:
+        b = ca.SX(beta)
+    except (TypeError, NotImplementedError, RuntimeError) as exc:
+        raise ParameterError(f"{where}: 'beta' must be a scalar casadi SX expression") from exc
+    if b.shape != (1, 1):
+        raise ParameterError(f"{where}: parameter 'beta' must be scalar, got shape {b.shape}")
+    ye, yf = _finite(where, "y_e", y_e), _finite(where, "y_f", y_f)
+    if not ye > yf:
+        raise ParameterError(f"{where}: parameter 'y_e' ({ye}) must be greater than 'y_f' ({yf})")
+    Kp = _positive_vector(where, "K_planes", K_planes, 2 * P)
+    qm = _vector(where, "q_mid", q_mid, n)
+    dq = _vector(where, "dq_max", dq_max, n)
+    if not np.all(dq > 0):
+        raise ParameterError(f"{where}: parameter 'dq_max' must be > 0, got {list(dq_max)}")
+    Kq = _positive_vector(where, "K_joints", K_joints, n)
+    bmax = _finite(where, "beta_max", beta_max)
+    if not 0 < bmax <= math.pi:
+        raise ParameterError(f"{where}: parameter 'beta_max' must be in (0, pi], got {beta_max!r}")
+    Kor = _positive_vector(where, "K_or", K_or, 1)[0]
+
+    cons: list[Constraint] = []
+    for i in range(P):
+        cons.append(Constraint(f"p{i + 1}e", pts[1, i] - ye, q, Kp[i]))
+    for i in range(P):
+        cons.append(Constraint(f"p{i + 1}f", -(pts[1, i] - yf), q, Kp[P + i]))
+    for i in range(n):
+        qn = (q[i] - qm[i]) / (dq[i] / 2)
+        cons.append(Constraint(f"q{i + 1}", -1 + ca.fabs(qn), q, Kq[i]))
+    cons.append(Constraint("or", b - bmax, q, Kor))
+    return ConstraintSet(cons, q, name="rrs")
