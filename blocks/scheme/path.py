@@ -1,0 +1,131 @@
+"""The path generator v(λ) (eq 3) and the motion-parameter integrator (main loop line 3)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from ..compiled import CompiledFunction
+from ..core import Block, Input, Output, ParameterError
+
+__all__ = ["MotionParameter", "PathGenerator", "flower_path"]
+
+
+def flower_path(lam: ca.SX) -> ca.SX:
+    """The eight-petal "flower" of eq (40), in metres, for λ in [0, 2π]."""
+    r = 0.255 * ca.sin(4 * lam)
+    return ca.vertcat(
+        0.7818,
+        -0.1501 + r * ca.cos(lam - np.pi / 8),
+        0.0266 + r * ca.sin(lam - np.pi / 8),
+    )
+
+
+class MotionParameter(Block):
+    """λ_{k+1} = λ_k + T λ̇_k: the discrete integrator of Fig. 1 (main loop line 3).
+
+    Outputs depend on the state only (λ̇ computed at tick k moves λ at tick k+1, as in the
+    pseudo-code, where line 3 uses the λ̇ of the previous iteration). Besides λ it outputs the
+    rate λ̇ used in its last step and λ̈ as the backward difference of that rate, which the
+    u_PC+ bound (eq 23) needs for ṗ_ref and p̈_ref.
+    """
+
+    lam_dot = Input(1, doc="motion rate from the SAA", unit="rad/s")
+    lam = Output(1, doc="motion parameter λ", unit="rad")
+    rate = Output(1, doc="λ̇ used in the last step", unit="rad/s")
+    accel = Output(1, doc="λ̈, backward difference of the rate", unit="rad/s²")
+
+    def __init__(self, period: Any, lam0: float = 0.0) -> None:
+        super().__init__(period=period)
+        self.lam0 = float(lam0)
+        if not np.isfinite(self.lam0):
+            raise ParameterError(f"MotionParameter: 'lam0' must be finite, got {lam0!r}")
+        self._T = float(self.period)
+
+    def initial_state(self) -> np.ndarray:
+        return np.array([self.lam0, 0.0, 0.0])  # λ, λ̇_{k-1}, λ̇_{k-2}
+
+    def output(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> tuple[np.ndarray, ...]:
+        return x[0:1], x[1:2], np.array([(x[1] - x[2]) / self._T])
+
+    def update(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
+        r = u[0][0]
+        return np.array([x[0] + self._T * r, r, x[1]])
+
+
+class PathGenerator(Block):
+    """p_ref = v(λ) (eq 3), with ṗ_ref = v′(λ) λ̇ and p̈_ref = v″(λ) λ̇² + v′(λ) λ̈.
+
+    Parameters
+    ----------
+    path : callable
+        ``path(lam: casadi.SX) -> casadi.SX`` (m x 1), e.g. `flower_path`. It is
+        differentiated symbolically; it must be twice differentiable on ``lam_range`` (the
+        kinematic controller's feedforward needs v′, the PCA assumptions v″, Section 2.2).
+    period : float
+        Sample period, s.
+    lam_range : (float, float)
+        Range checked for smoothness (a kink or a non-finite value is refused here).
+    """
+
+    lam = Input(1, doc="motion parameter", unit="rad")
+    lam_dot = Input(1, doc="λ̇", unit="rad/s")
+    lam_ddot = Input(1, doc="λ̈", unit="rad/s²")
+    p_ref = Output("m", feedthrough=True, doc="workspace reference", unit="m")
+    p_ref_dot = Output("m", feedthrough=True, doc="its time derivative", unit="m/s")
+    p_ref_ddot = Output("m", feedthrough=True, doc="its second derivative", unit="m/s²")
+
+    def __init__(
+        self,
+        path: Callable[[ca.SX], ca.SX],
+        period: Any,
+        lam_range: tuple[float, float] = (0.0, 2 * np.pi),
+    ) -> None:
+        super().__init__(period=period)
+        if not callable(path):
+            raise ParameterError(f"PathGenerator: 'path' must be callable, got {path!r}")
+        lam = ca.SX.sym("lam")
+        try:
+            v = ca.SX(path(lam))
+        except Exception as exc:  # noqa: BLE001 - re-raised with the parameter named
+            raise ParameterError(f"PathGenerator: 'path' failed on a CasADi symbol: {exc}") from exc
+        if v.size2() != 1:
+            raise ParameterError(f"PathGenerator: 'path' must return a column, got {v.shape}")
+        self.m = v.size1()
+        dv = ca.jacobian(v, lam)
+        ddv = ca.jacobian(dv, lam)
+        fn = ca.Function("path", [lam], [v, dv, ddv])
+        self._check_smooth(fn, lam_range)
+        self._f = CompiledFunction(fn)
+        self.v = lambda x: np.array(fn(x)[0]).ravel()
+
+    def _check_smooth(self, fn: ca.Function, lam_range: tuple[float, float]) -> None:
+        grid = np.linspace(lam_range[0], lam_range[1], 20001)
+        v, dv, ddv = (np.array(a) for a in fn.map(grid.size)(grid[None, :]))
+        for name, a in (("v", v), ("v'", dv), ("v''", ddv)):
+            if not np.isfinite(a).all():
+                j = int(np.argmin(np.isfinite(a).all(axis=0)))
+                raise ParameterError(
+                    f"PathGenerator: 'path' has a non-finite {name} at lambda={grid[j]:.6g}"
+                )
+        step = grid[1] - grid[0]
+        for name, f, d in (("v'", v, dv), ("v''", dv, ddv)):
+            secant = np.diff(f, axis=1) / step
+            mid = 0.5 * (d[:, 1:] + d[:, :-1])
+            scale = np.abs(d).max() + 1.0
+            err = np.abs(secant - mid).max(axis=0)
+            j = int(np.argmax(err))
+            if err[j] > 1e-3 * scale:
+                raise ParameterError(
+                    f"PathGenerator: 'path' is not differentiable near lambda={grid[j]:.6g} "
+                    f"({name} jumps); the kinematic controller's feedforward needs a smooth "
+                    "path (Section 2.2: interpolate with splines)"
+                )
+
+    def output(self, t: float, x: None, u: list[np.ndarray]) -> tuple[np.ndarray, ...]:
+        v, dv, ddv = self._f(u[0])
+        ld, ldd = u[1][0], u[2][0]
+        return v.copy(), dv * ld, ddv * (ld * ld) + dv * ldd

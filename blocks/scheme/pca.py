@@ -1,0 +1,89 @@
+"""Sliding-mode path conditioning (PCA, Section 4, Fig. 3): p*_ref = p_ref + f_PC.
+
+Fig. 3 is a sub-diagram (``diagrams.fig1.path_conditioning``): the switching law defined here
+(eqs 17, 20, 21; pseudo-code lines 1-6), the second-order Butterworth filter of eq (19)
+(`blocks.ButterworthLowPass2`) and the sum of eq (18). The law reads p*_ref and ṗ*_ref of the
+previous tick (through unit delays), as the pseudo-code's PCA is called with them.
+
+At every tick where a constraint is active the block also evaluates the lower bound of eqs
+(22)-(23) on the amplitude ||u_SMp|| (see `blocks.constraints.bounds`) and outputs it, so the
+run logs bound, gain and transversality; `summarize` reports the intervals below the bound.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..constraints.bounds import pc_bound
+from ..constraints.constraint import ConstraintSet
+from ..core import Block, Input, Output, ParameterError, check_positive
+from .switching import normalised_action, replay_bounds
+
+__all__ = ["PCASwitchingLaw"]
+
+
+class PCASwitchingLaw(Block):
+    """u_PC = -k ||u_SMp|| / ||k||, k = Σ_{φ_PC,i ≥ 0} ∇σ_PC,i(p*_ref) (eqs 20-21).
+
+    Parameters
+    ----------
+    constraints : ConstraintSet
+        The workspace constraints σ_PC,i on p (e.g. the canvas planes of eqs 32-35) with their
+        approaching parameters K_PC,i (eq 17).
+    amplitude : float
+        ||u_SMp||₂ (Section 7.3 vi: 0.15).
+    alpha : float
+        Cutoff α_PC of the PCA filter (for the u+ bound, eq 23), rad/s.
+    period : float
+        Sample period T_PC, s.
+    check_bound : bool
+        Evaluate the eq (22)-(23) bound at active ticks (outputs ``bound``, ``transversal``).
+    """
+
+    p_star = Input("m", doc="p*_ref of the previous tick", unit="m")
+    p_star_dot = Input("m", doc="ṗ*_ref of the previous tick", unit="m/s")
+    p_ref = Input("m", doc="original reference p_ref", unit="m")
+    p_ref_dot = Input("m", doc="ṗ_ref", unit="m/s")
+    p_ref_ddot = Input("m", doc="p̈_ref", unit="m/s²")
+    u = Output("m", feedthrough=True, doc="discontinuous signal u_PC")
+    phi = Output("N", feedthrough=True, doc="φ_PC,i (eq 17), active when >= 0", unit="m")
+    bound = Output(1, feedthrough=True, doc="lower bound on ||u_SMp|| (0: none active)")
+    transversal = Output(1, feedthrough=True, doc="1 if the transversality condition holds")
+
+    def __init__(self, constraints: ConstraintSet, amplitude: float, alpha: float, period: Any,
+                 check_bound: bool = True) -> None:
+        super().__init__(period=period)
+        if not isinstance(constraints, ConstraintSet):
+            raise ParameterError("PCASwitchingLaw: 'constraints' must be a ConstraintSet")
+        self.cset = constraints
+        self.m, self.N = constraints.n, constraints.N
+        self.amplitude = check_positive("PCASwitchingLaw", "amplitude", amplitude)
+        self.alpha = check_positive("PCASwitchingLaw", "alpha", alpha)
+        self.check_bound = bool(check_bound)
+        self._zero = np.zeros(1)
+        self._one = np.ones(1)
+
+    def output(self, t: float, x: None, u: list[np.ndarray]) -> tuple[np.ndarray, ...]:
+        p_star, p_star_dot = u[0], u[1]
+        sigma, grad, phi, active, k = self.cset.evaluate(p_star, p_star_dot)
+        phi = phi.copy()
+        if not active.any():
+            return np.zeros(self.m), phi, self._zero, self._one
+        act = active.copy()
+        action = normalised_action(k, self.amplitude)
+        if not self.check_bound:
+            return action, phi, self._zero, self._one
+        cs = self.cset
+        res = pc_bound(grad[:, act], None, cs.K[act], self.alpha, u[2], u[3], u[4], p_star,
+                       p_star_dot, names=cs.active_names(act),
+                       curvature=cs.curvature(p_star, p_star_dot)[act])
+        if not res.transversal:
+            return action, phi, self._zero, self._zero
+        return action, phi, np.array([res.amplitude_bound]), self._one
+
+    def summarize(self, logs: dict[str, tuple[np.ndarray, np.ndarray]]) -> dict[str, Any] | None:
+        """After a run: the u_PC+ bound check of the logged ticks (`BoundMonitor.report`)."""
+        return replay_bounds(f"{self.name} (u_PC+ amplitude)", self.cset.names, self.amplitude,
+                             float(self.period), logs)

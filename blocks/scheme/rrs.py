@@ -1,0 +1,157 @@
+"""Sliding-mode redundancy resolution (Section 5, Fig. 4): q̇_d = J†ṗ_d + B b, b = b_c + f_RR.
+
+Fig. 4 is a sub-diagram (``diagrams.fig1.redundancy_supervisor``) of: `NullSpace` (J† and the
+null-space basis B of eq 5), the supervisor's `RRSSwitchingLaw` (eqs 25, 28, 29; pseudo-code
+lines 1-7), the first-order filter of eq (27) (`blocks.FirstOrderLowPass`), the sum of eq (26)
+(`blocks.Sum`) and `RedundancyResolution` (eq 5, main loop line 10).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from ..constraints.bounds import rr_bound
+from ..constraints.constraint import ConstraintSet
+from ..core import Block, Input, Output, ParameterError, check_positive
+from ..robot.redundancy import NullSpaceBasis
+from .switching import normalised_action, replay_bounds
+
+__all__ = ["NullSpace", "RRSSwitchingLaw", "RedundancyResolution"]
+
+
+class NullSpace(Block):
+    """J†(q) = Jᵀ(JJᵀ)⁻¹ and the n x n basis B(q) of eq (5), continuous from tick to tick.
+
+    The first basis is the SVD's (Section 2.2); afterwards the orthonormal basis of null(J)
+    closest to the previous one (`blocks.robot.redundancy.NullSpaceBasis`), so the filtered
+    RRS signal f_RR, which lives in B's coordinates, is not scrambled by sign flips of the
+    SVD. The previous basis is this block's discrete state.
+
+    Parameters
+    ----------
+    jacobian : callable
+        ``jacobian(q) -> J`` (m x n array), e.g. the spray task's compiled Jacobian.
+    n, m : int
+        Joints and task coordinates.
+    period : float
+        Sample period, s.
+    sigma_min : float
+        Threshold on J's smallest singular value for the near-singularity warning.
+    """
+
+    q = Input("n", doc="joint positions", unit="rad")
+    jpinv = Output(("n", "m"), feedthrough=True, doc="right pseudo-inverse J†")
+    B = Output(("n", "n"), feedthrough=True, doc="null-space basis (last m columns zero)")
+
+    def __init__(self, jacobian: Callable[[np.ndarray], np.ndarray], n: int, m: int,
+                 period: Any, sigma_min: float = 1e-3) -> None:
+        super().__init__(period=period)
+        if not callable(jacobian):
+            raise ParameterError("NullSpace: 'jacobian' must be callable")
+        self.jacobian, self.n, self.m = jacobian, int(n), int(m)
+        self._nsb = NullSpaceBasis(self.n, self.m, sigma_min=sigma_min)
+        self._memo: tuple[Any, Any, tuple[np.ndarray, np.ndarray]] | None = None
+
+    def initial_state(self) -> None:
+        return None  # no previous basis: the first tick takes the SVD's
+
+    def _compute(self, x: Any, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        memo = self._memo  # pure-function cache: same q object and same state -> same result
+        if memo is not None and memo[0] is q and memo[1] is x:
+            return memo[2]
+        res = self._nsb.basis(self.jacobian(q), x, q)
+        self._memo = (q, x, res)
+        return res
+
+    def output(self, t: float, x: Any, u: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        return self._compute(x, u[0])
+
+    def update(self, t: float, x: Any, u: list[np.ndarray]) -> np.ndarray:
+        B = self._compute(x, u[0])[1][:, : self.n - self.m]
+        if self._memo is not None and self._memo[0] is u[0]:
+            self._memo = (u[0], B, self._memo[2])  # the next tick, same q: B_prev = B
+        return B
+
+
+class RRSSwitchingLaw(Block):
+    """u_RR = -k ||u_SMb|| / ||k||, k = Bᵀ Σ_{φ_RR,i ≥ 0} ∇σ_RR,i(q) (eqs 28-29).
+
+    Parameters
+    ----------
+    constraints : ConstraintSet
+        The C-space constraints σ_RR,i(q) with their K_RR,i (eq 25).
+    amplitude : float
+        ||u_SMb||₂ (Section 7.3 vii: 5).
+    alpha : float
+        Cutoff α_RR of the RRS filter (for the u+ bound, eq 31), rad/s.
+    period : float
+        Sample period T_RR, s.
+    check_bound : bool
+        Evaluate the eq (30)-(31) bound at active ticks.
+    """
+
+    q = Input("n", doc="joint positions (sensor)", unit="rad")
+    q_dot = Input("n", doc="joint velocities (sensor)", unit="rad/s")
+    B = Input(("n", "n"), doc="null-space basis")
+    jpinv = Input(("n", "m"), doc="J†")
+    pd_dot = Input("m", doc="ṗ_d, for the bound (eq 31)", unit="m/s")
+    b_c = Input("n", doc="classical performance vector, for the bound (eq 31)")
+    u = Output("n", feedthrough=True, doc="discontinuous signal u_RR")
+    phi = Output("N", feedthrough=True, doc="φ_RR,i (eq 25), active when >= 0")
+    bound = Output(1, feedthrough=True, doc="lower bound on ||u_SMb|| (0: none active)")
+    transversal = Output(1, feedthrough=True, doc="1 if the transversality condition holds")
+
+    def __init__(self, constraints: ConstraintSet, amplitude: float, alpha: float, period: Any,
+                 m: int = 3, check_bound: bool = True) -> None:
+        super().__init__(period=period)
+        if not isinstance(constraints, ConstraintSet):
+            raise ParameterError("RRSSwitchingLaw: 'constraints' must be a ConstraintSet")
+        self.cset = constraints
+        self.n, self.N, self.m = constraints.n, constraints.N, int(m)
+        self.amplitude = check_positive("RRSSwitchingLaw", "amplitude", amplitude)
+        self.alpha = check_positive("RRSSwitchingLaw", "alpha", alpha)
+        self.check_bound = bool(check_bound)
+        self._zero = np.zeros(1)
+        self._one = np.ones(1)
+
+    def output(self, t: float, x: None, u: list[np.ndarray]) -> tuple[np.ndarray, ...]:
+        q, qd, B = u[0], u[1], u[2]
+        sigma, grad, phi, active, k = self.cset.evaluate(q, qd)
+        phi = phi.copy()
+        if not active.any():
+            return np.zeros(self.n), phi, self._zero, self._one
+        act = active.copy()
+        action = normalised_action(B.T.dot(k), self.amplitude)
+        if not self.check_bound:
+            return action, phi, self._zero, self._one
+        cs = self.cset
+        res = rr_bound(grad[:, act], None, cs.K[act], self.alpha, qd, B, u[3].dot(u[4]), u[5],
+                       names=cs.active_names(act), curvature=cs.curvature(q, qd)[act])
+        if not res.transversal:
+            return action, phi, self._zero, self._zero
+        return action, phi, np.array([res.amplitude_bound]), self._one
+
+    def summarize(self, logs: dict[str, tuple[np.ndarray, np.ndarray]]) -> dict[str, Any] | None:
+        """After a run: the u_RR+ bound check of the logged ticks (`BoundMonitor.report`)."""
+        return replay_bounds(f"{self.name} (u_RR+ amplitude)", self.cset.names, self.amplitude,
+                             float(self.period), logs)
+
+
+class RedundancyResolution(Block):
+    """q̇_d = J†(q) ṗ_d + B(q) b (eq 5; main loop line 10)."""
+
+    pd_dot = Input("m", doc="desired workspace velocity", unit="m/s")
+    b = Input("n", doc="performance vector b = b_c + f_RR (eq 26)")
+    jpinv = Input(("n", "m"), doc="J†")
+    B = Input(("n", "n"), doc="null-space basis")
+    qd_d = Output("n", feedthrough=True, doc="desired joint velocities", unit="rad/s")
+
+    def __init__(self, n: int, m: int, period: Any) -> None:
+        super().__init__(period=period)
+        self.n, self.m = int(n), int(m)
+
+    def output(self, t: float, x: None, u: list[np.ndarray]) -> np.ndarray:
+        return u[2].dot(u[0]) + u[3].dot(u[1])

@@ -1,0 +1,62 @@
+"""Sliding-mode speed auto-regulation (SAA, Section 3, Fig. 2): λ̇ = f_SA λ̇_d.
+
+The SAA is a sub-diagram (``diagrams.fig1.speed_autoregulation``) of blocks: a switching law
+per constraint type (eq 13 on the constraints (11) and (12)) defined here, a unit-gain
+first-order low-pass filter for each (eq 15, `blocks.FirstOrderLowPass`), and the product with
+the desired rate (eq 14, `blocks.Product`). Following Section 7.1.1, the workspace-speed and the
+joint-speed constraints have their own switching signal and filter, and
+λ̇ = f_SA,W · f_SA,J · λ̇_d.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..core import Block, Input, Output, ParameterError, check_positive
+
+__all__ = ["WorkspaceSpeedLaw", "JointSpeedLaw"]
+
+_ONE = np.ones(1)
+_ZERO = np.zeros(1)
+
+
+class WorkspaceSpeedLaw(Block):
+    """u_SA,W = 0 if σ_SA,W = ‖ṗ_d‖ − ṗ_max ≥ 0 else 1 (eqs 11, 13)."""
+
+    pd_dot = Input("m", doc="desired workspace velocity ṗ_d", unit="m/s")
+    u = Output(1, feedthrough=True, doc="discontinuous signal u_SA,W")
+    sigma = Output(1, feedthrough=True, doc="σ_SA,W", unit="m/s")
+
+    def __init__(self, pdot_max: float, period: Any, m: int = 3) -> None:
+        super().__init__(period=period)
+        self.pdot_max = check_positive("WorkspaceSpeedLaw", "pdot_max", pdot_max)
+        self.m = int(m)
+
+    def output(self, t: float, x: None, u: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        v = u[0]
+        s = math.sqrt(v.dot(v)) - self.pdot_max
+        return (_ZERO if s >= 0 else _ONE), np.array([s])
+
+
+class JointSpeedLaw(Block):
+    """u_SA,J = 0 if max_i σ_SA,Ji = |q̇_d,i| − q̇_max,i ≥ 0 else 1 (eqs 12, 13)."""
+
+    qd_dot = Input("n", doc="desired joint velocities q̇_d", unit="rad/s")
+    u = Output(1, feedthrough=True, doc="discontinuous signal u_SA,J")
+    sigma = Output(1, feedthrough=True, doc="max_i σ_SA,Ji", unit="rad/s")
+
+    def __init__(self, qdot_max: Any, period: Any, n: int = 5) -> None:
+        super().__init__(period=period)
+        self.n = int(n)
+        q = np.broadcast_to(np.asarray(qdot_max, dtype=float), (self.n,)).copy()
+        if not (np.isfinite(q).all() and (q > 0).all()):
+            raise ParameterError(f"JointSpeedLaw: 'qdot_max' must be > 0, got {qdot_max!r}")
+        self.qdot_max = q
+        self._qmax = q.tolist()
+
+    def output(self, t: float, x: None, u: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        s = max(abs(a) - b for a, b in zip(u[0].tolist(), self._qmax, strict=True))
+        return (_ZERO if s >= 0 else _ONE), np.array([s])
