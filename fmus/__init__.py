@@ -1,0 +1,49 @@
+"""FMU plants: run FMUs (FMI 2.0 / 3.0) as diagram blocks, and build the PUMA-560 plant FMU.
+
+- `FMUBlock` (`fmus.block`): an FMU as a block, co-simulation (discrete, one doStep per
+  firing) or model exchange (continuous, the simulator integrates its derivatives), driven by
+  fmpy's low-level classes.
+- `build_puma_fmu` (`fmus.build`): the PUMA-560 plant FMU built on this machine from the
+  project's CasADi model (generated C + the project's FMI 2.0 wrapper in ``fmus/c``).
+- `fmus.errors`: the exceptions, all subclasses of `FMUError` (a `ValueError`).
+"""
+
+from .block import FMUBlock, FMUCoSimulationBlock, FMUModelExchangeBlock
+from .build import build_plant_fmu, build_puma_fmu, main_build_fmu
+from .errors import (
+    FMUArchiveError,
+    FMUBuildError,
+    FMUCausalityError,
+    FMUError,
+    FMUFileNotFoundError,
+    FMUInterfaceError,
+    FMUModelDescriptionError,
+    FMUPlatformError,
+    FMUStatusError,
+    FMUUnsupportedError,
+    FMUValueError,
+    FMUVariableError,
+    FMUVersionError,
+)
+
+__all__ = [
+    "FMUBlock",
+    "FMUCoSimulationBlock",
+    "FMUModelExchangeBlock",
+    "build_plant_fmu",
+    "build_puma_fmu",
+    "main_build_fmu",
+    "FMUError",
+    "FMUFileNotFoundError",
+    "FMUArchiveError",
+    "FMUModelDescriptionError",
+    "FMUVersionError",
+    "FMUPlatformError",
+    "FMUInterfaceError",
+    "FMUVariableError",
+    "FMUCausalityError",
+    "FMUValueError",
+    "FMUUnsupportedError",
+    "FMUStatusError",
+    "FMUBuildError",
+]

@@ -1,0 +1,370 @@
+"""One live FMU instance driven through fmpy's low-level classes (FMI 2.0 and 3.0).
+
+`FMUInstance` hides the differences between FMI 2 and FMI 3 behind a few calls: set start
+values and parameters, initialise, set/get real values, ``doStep`` (co-simulation), and
+``setTime`` / ``setContinuousStates`` / ``getDerivatives`` (model exchange). The hot calls
+go straight to the shared library's function pointers (the ones fmpy loaded and typed),
+with preallocated ctypes arrays, so one call costs about a microsecond; every status above
+*warning* raises `FMUStatusError` carrying the FMU's own log messages (collected by a logger
+callback given at instantiation).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import warnings
+from collections import deque
+from collections.abc import Sequence
+from ctypes import POINTER, byref, c_double, c_size_t, c_uint, pointer
+from typing import Any
+
+import numpy as np
+
+from .errors import FMUStatusError, FMUUnsupportedError
+
+__all__ = ["FMUInstance", "STATUS_LABELS"]
+
+STATUS_LABELS = ("ok", "warning", "discard", "error", "fatal", "pending")
+
+_DOUBLE_P = POINTER(c_double)
+
+
+def _label(status: int) -> str:
+    return STATUS_LABELS[status] if 0 <= status < len(STATUS_LABELS) else f"status {status}"
+
+
+def _text(b: Any) -> str:
+    if b is None:
+        return ""
+    if isinstance(b, bytes):
+        return b.decode("utf-8", errors="replace")
+    return str(b)
+
+
+class ValueRefs:
+    """A fixed set of value references with a bound float64 buffer for get/set calls."""
+
+    def __init__(self, vrs: Sequence[int], n_values: int) -> None:
+        self.vrs = list(int(v) for v in vrs)
+        self.nvr = len(self.vrs)
+        self.c_vrs = (c_uint * max(1, self.nvr))(*self.vrs)
+        self.n_values = int(n_values)
+        self.buf = np.zeros(max(1, self.n_values))
+        self.ptr = self.buf.ctypes.data_as(_DOUBLE_P)
+
+
+class FMUInstance:
+    """A live FMU instance (created by `~fmus.block.FMUBlock.initial_state`).
+
+    Parameters
+    ----------
+    md : fmpy.model_description.ModelDescription
+        The FMU's model description.
+    unzipdir : str
+        Folder where the FMU is extracted.
+    kind : {"cs", "me"}
+        Co-simulation or model exchange.
+    label : str
+        Names the FMU in messages (block name and file).
+    debug_logging : bool
+        Ask the FMU to log everything (``loggingOn``).
+    """
+
+    def __init__(self, md: Any, unzipdir: str, kind: str, label: str,
+                 debug_logging: bool = False) -> None:
+        self.md = md
+        self.kind = kind
+        self.label = label
+        self.fmi3 = md.fmiMajorVersion == 3
+        self.log: deque[str] = deque(maxlen=200)
+        self.status_ok = True
+        self.fatal = False
+        self._warned = False
+        self.fmu: Any = None
+        self.time = 0.0
+        iface = md.coSimulation if kind == "cs" else md.modelExchange
+        args = dict(guid=md.guid, unzipDirectory=unzipdir,
+                    modelIdentifier=iface.modelIdentifier, instanceName=label[:60] or "fmu")
+        try:
+            if self.fmi3:
+                from fmpy import fmi3
+
+                self._logcb = self._log3
+                cls = fmi3.FMU3Slave if kind == "cs" else fmi3.FMU3Model
+                self.fmu = cls(**args)
+                if kind == "cs":
+                    self.fmu.instantiate(loggingOn=debug_logging, logMessage=self._logcb,
+                                         eventModeUsed=False, earlyReturnAllowed=False)
+                else:
+                    self.fmu.instantiate(loggingOn=debug_logging, logMessage=self._logcb)
+            else:
+                from fmpy import calloc, fmi2, free
+
+                cb = fmi2.fmi2CallbackFunctions()
+                cb.logger = fmi2.fmi2CallbackLoggerTYPE(self._log2)
+                cb.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(calloc)
+                cb.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(free)
+                try:
+                    from fmpy.logging import addLoggerProxy
+
+                    addLoggerProxy(byref(cb))  # formats the variadic message in C
+                except Exception:  # pragma: no cover - proxy shipped with fmpy
+                    pass
+                self._callbacks = cb
+                cls = fmi2.FMU2Slave if kind == "cs" else fmi2.FMU2Model
+                self.fmu = cls(**args)
+                self.fmu.instantiate(callbacks=cb, loggingOn=debug_logging)
+        except FMUStatusError:
+            raise
+        except Exception as exc:
+            self.status_ok = False
+            self._release_library()
+            raise self.error("instantiate", None, f"could not instantiate the FMU: {exc}") from exc
+        self._bind()
+
+    # -- logging and status ------------------------------------------------------------------
+    def _log2(self, env, instance_name, status, category, message) -> None:
+        self.log.append(f"[{_label(status).upper()}] {_text(category)}: {_text(message)}")
+
+    def _log3(self, env, status, category, message) -> None:
+        self.log.append(f"[{_label(status).upper()}] {_text(category)}: {_text(message)}")
+
+    def error(self, function: str, time: float | None, what: str,
+              inputs: dict | None = None, status: str = "") -> FMUStatusError:
+        """An `FMUStatusError` with the log, time and inputs in its message."""
+        parts = [f"{self.label}: {what}"]
+        if time is not None:
+            parts.append(f"at t = {time:.9g} s")
+        msg = " ".join(parts)
+        if inputs:
+            msg += "\n  inputs: " + ", ".join(
+                f"{k} = {np.array2string(np.asarray(v), precision=6)}" for k, v in inputs.items()
+            )
+        log = list(self.log)
+        if log:
+            msg += "\n  FMU log (most recent last):\n    " + "\n    ".join(log[-20:])
+        else:
+            msg += ("\n  (the FMU logged nothing; FMUBlock(..., debug_logging=True) asks it to "
+                    "log)")
+        return FMUStatusError(msg, function=function, status=status, time=time, inputs=inputs,
+                              log=log)
+
+    def check(self, status: int, function: str, time: float | None,
+              inputs: dict | None = None) -> None:
+        """Raise `FMUStatusError` for a status above warning (warn once for a warning)."""
+        if status == 0:
+            return
+        if status == 1:
+            if not self._warned:
+                self._warned = True
+                last = self.log[-1] if self.log else "(no message)"
+                warnings.warn(f"{self.label}: {function} returned a warning: {last}",
+                              stacklevel=3)
+            return
+        self.status_ok = False
+        self.fatal = self.fatal or status == 4
+        raise self.error(function, time, f"{function} returned {_label(status)}", inputs,
+                         _label(status))
+
+    def _call(self, function: str, thunk: Any, time: float | None = None) -> Any:
+        """Run an fmpy convenience call, turning its exceptions into FMUStatusError."""
+        from fmpy.fmi1 import FMICallException
+
+        try:
+            return thunk()
+        except FMICallException as exc:
+            self.status_ok = False
+            self.fatal = self.fatal or exc.status == 4
+            raise self.error(function, time, f"{function} returned {_label(exc.status)}",
+                             status=_label(exc.status)) from exc
+
+    # -- raw function pointers ----------------------------------------------------------------
+    def _bind(self) -> None:
+        dll = self.fmu.dll
+        self._c = self.fmu.component
+        if self.fmi3:
+            self._get = dll.fmi3GetFloat64
+            self._set = dll.fmi3SetFloat64
+            if self.kind == "cs":
+                self._do_step = dll.fmi3DoStep
+                self._flags = [ctypes.c_bool() for _ in range(3)] + [c_double()]
+                self._flag_ptrs = [pointer(f) for f in self._flags]
+            else:
+                self._set_time = dll.fmi3SetTime
+                self._set_states = dll.fmi3SetContinuousStates
+                self._get_der = dll.fmi3GetContinuousStateDerivatives
+                self._get_states = dll.fmi3GetContinuousStates
+        else:
+            self._get = dll.fmi2GetReal
+            self._set = dll.fmi2SetReal
+            if self.kind == "cs":
+                self._do_step = dll.fmi2DoStep
+            else:
+                self._set_time = dll.fmi2SetTime
+                self._set_states = dll.fmi2SetContinuousStates
+                self._get_der = dll.fmi2GetDerivatives
+                self._get_states = dll.fmi2GetContinuousStates
+
+    # -- set-up -------------------------------------------------------------------------------
+    def set_values(self, items: Sequence[tuple[Any, list]], what: str) -> None:
+        """Set start values / parameters: ``items`` = [(variable, values list), ...]."""
+        f = self.fmu
+        for var, values in items:
+            t = var.type
+            vr = [var.valueReference]
+            if self.fmi3:
+                setter = {
+                    "Float64": f.setFloat64, "Float32": f.setFloat32, "Int8": f.setInt8,
+                    "UInt8": f.setUInt8, "Int16": f.setInt16, "UInt16": f.setUInt16,
+                    "Int32": f.setInt32, "UInt32": f.setUInt32, "Int64": f.setInt64,
+                    "UInt64": f.setUInt64, "Enumeration": f.setInt64, "Boolean": f.setBoolean,
+                    "String": f.setString,
+                }.get(t)
+            else:
+                setter = {"Real": f.setReal, "Integer": f.setInteger,
+                          "Enumeration": f.setInteger, "Boolean": f.setBoolean,
+                          "String": f.setString}.get(t)
+            if setter is None:
+                raise FMUUnsupportedError(
+                    f"{self.label}: cannot set {what} {var.name!r} of type {t}"
+                )
+            self._call(f"set {what} {var.name}", lambda s=setter, v=values, r=vr: s(r, v), 0.0)
+
+    def initialize(self, start_time: float = 0.0) -> None:
+        """Enter and exit initialisation mode (and, for model exchange, settle the initial
+        event iteration and enter continuous-time mode)."""
+        f = self.fmu
+        if self.fmi3:
+            self._call("fmi3EnterInitializationMode",
+                       lambda: f.enterInitializationMode(startTime=start_time), start_time)
+            self._call("fmi3ExitInitializationMode", f.exitInitializationMode, start_time)
+            if self.kind == "me":
+                for _ in range(1000):
+                    res = self._call("fmi3UpdateDiscreteStates", f.updateDiscreteStates,
+                                     start_time)
+                    need, term, _, _, next_defined, next_time = res
+                    self._check_event_info(term, next_defined, next_time, start_time)
+                    if not need:
+                        break
+                self._call("fmi3EnterContinuousTimeMode", f.enterContinuousTimeMode,
+                           start_time)
+        else:
+            self._call("fmi2SetupExperiment", lambda: f.setupExperiment(startTime=start_time),
+                       start_time)
+            self._call("fmi2EnterInitializationMode", f.enterInitializationMode, start_time)
+            self._call("fmi2ExitInitializationMode", f.exitInitializationMode, start_time)
+            if self.kind == "me":
+                for _ in range(1000):
+                    res = self._call("fmi2NewDiscreteStates", f.newDiscreteStates, start_time)
+                    need, term, _, _, next_defined, next_time = res
+                    self._check_event_info(term, next_defined, next_time, start_time)
+                    if not need:
+                        break
+                self._call("fmi2EnterContinuousTimeMode", f.enterContinuousTimeMode,
+                           start_time)
+        self.time = float(start_time)
+
+    def _check_event_info(self, terminate: bool, next_defined: bool, next_time: float,
+                          t: float) -> None:
+        if terminate:
+            self.status_ok = False
+            raise self.error("initialize", t, "the FMU asked to terminate during initialisation")
+        if next_defined:
+            self.status_ok = False
+            raise FMUUnsupportedError(
+                f"{self.label}: the FMU schedules a time event at t = {next_time:g} s; model "
+                "exchange FMUs with time events are not supported (run it as co-simulation)"
+            )
+
+    # -- hot calls ----------------------------------------------------------------------------
+    def set_real(self, refs: ValueRefs, time: float, inputs_for_error: Any = None) -> None:
+        """Set ``refs.buf`` into the FMU (one call)."""
+        if self.fmi3:
+            st = self._set(self._c, refs.c_vrs, refs.nvr, refs.ptr, refs.n_values)
+        else:
+            st = self._set(self._c, refs.c_vrs, refs.nvr, refs.ptr)
+        if st:
+            self.check(st, "fmi3SetFloat64" if self.fmi3 else "fmi2SetReal", time,
+                       inputs_for_error() if callable(inputs_for_error) else None)
+
+    def get_real(self, refs: ValueRefs, time: float, inputs_for_error: Any = None) -> np.ndarray:
+        """Read the FMU values of ``refs`` into ``refs.buf`` (one call) and return it."""
+        if self.fmi3:
+            st = self._get(self._c, refs.c_vrs, refs.nvr, refs.ptr, refs.n_values)
+        else:
+            st = self._get(self._c, refs.c_vrs, refs.nvr, refs.ptr)
+        if st:
+            self.check(st, "fmi3GetFloat64" if self.fmi3 else "fmi2GetReal", time,
+                       inputs_for_error() if callable(inputs_for_error) else None)
+        return refs.buf
+
+    def do_step(self, t: float, h: float, inputs_for_error: Any = None) -> None:
+        """One co-simulation step from ``t`` over ``h``."""
+        if self.fmi3:
+            p = self._flag_ptrs
+            st = self._do_step(self._c, t, h, True, p[0], p[1], p[2], p[3])
+            if st:
+                self.check(st, "fmi3DoStep", t,
+                           inputs_for_error() if callable(inputs_for_error) else None)
+            if self._flags[1].value:
+                self.status_ok = False
+                raise self.error("fmi3DoStep", t, "the FMU asked to terminate the simulation",
+                                 inputs_for_error() if callable(inputs_for_error) else None)
+        else:
+            st = self._do_step(self._c, t, h, 1)
+            if st:
+                self.check(st, "fmi2DoStep", t,
+                           inputs_for_error() if callable(inputs_for_error) else None)
+        self.time = t + h
+
+    def set_time(self, t: float) -> None:
+        st = self._set_time(self._c, t)
+        if st:
+            self.check(st, "setTime", t)
+
+    def set_states(self, ptr: Any, nx: int, t: float) -> None:
+        st = self._set_states(self._c, ptr, nx)
+        if st:
+            self.check(st, "setContinuousStates", t)
+
+    def get_derivatives(self, ptr: Any, nx: int, t: float, inputs_for_error: Any = None) -> None:
+        st = self._get_der(self._c, ptr, nx)
+        if st:
+            self.check(st, "getDerivatives", t,
+                       inputs_for_error() if callable(inputs_for_error) else None)
+
+    def get_states(self, nx: int) -> np.ndarray:
+        x = np.zeros(max(1, nx))
+        if nx:
+            st = self._get_states(self._c, x.ctypes.data_as(_DOUBLE_P), c_size_t(nx))
+            if st:
+                self.check(st, "getContinuousStates", self.time)
+        return x[:nx].copy()
+
+    # -- tear-down ----------------------------------------------------------------------------
+    def _release_library(self) -> None:
+        f = self.fmu
+        if f is not None and getattr(f, "dll", None) is not None:
+            try:
+                f.freeLibrary()
+            except Exception:  # pragma: no cover
+                pass
+
+    def close(self) -> None:
+        """Terminate (when healthy) and free the instance and its library; idempotent."""
+        f, self.fmu = self.fmu, None
+        if f is None:
+            return
+        try:
+            if self.status_ok and f.component:
+                try:
+                    f.terminate()
+                except Exception as exc:
+                    warnings.warn(f"{self.label}: terminate failed: {exc}", stacklevel=2)
+            if not self.fatal and f.component:
+                f.freeInstance()  # also unloads the library
+            elif not self.fatal:
+                f.freeLibrary()
+            # after fmiFatal nothing may be called: instance and library are left alone
+        finally:
+            self._callbacks = None
