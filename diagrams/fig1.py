@@ -352,5 +352,5 @@ def _plant(plant: Block | str, chain: Any, q0: np.ndarray) -> Block:
     if plant == "fmu":
         from fmus.puma import puma_fmu_block
 
-        return puma_fmu_block(q0=q0)
+        return puma_fmu_block(q0=q0, friction=chain.friction, motor_inertia=chain.motor_inertia)
     raise ParameterError(f"build_fig1: 'plant' must be 'native', 'fmu' or a Block, got {plant!r}")

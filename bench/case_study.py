@@ -1,0 +1,93 @@
+"""Benchmark of the Section 7 case study run (simulation only, no figures).
+
+Prints the whole-run wall time (median of several runs), the ticks, the per-tick cost and the
+cost of each block per firing (measured in a separate, instrumented run: each block's
+``output``/``update``/``derivative`` wrapped with a timer, whose own overhead of ~0.2 µs per
+call is included). With ``--json``: one JSON object with ``wall_s``, ``ticks``,
+``per_tick_us`` and ``per_block_us`` (block name -> µs per firing, output + update, and for
+continuous blocks the integration-stage calls as well).
+
+    python bench/case_study.py [--runs 3] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+import warnings
+from collections import defaultdict
+
+from diagrams import Simulator
+from diagrams.fig1 import build_fig1
+
+
+def _until(model):
+    end = model.lam_end
+    return ("lam.lam", lambda v: v[0] >= end)
+
+
+def timed_runs(runs: int) -> tuple[float, int]:
+    model = build_fig1()
+    sim = Simulator(model.diagram, progress=False)
+    walls = []
+    ticks = 0
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        res = sim.run(60.0, until=_until(model))
+        walls.append(time.perf_counter() - t0)
+        ticks = res.metadata["ticks"]
+    return statistics.median(walls), ticks
+
+
+def per_block() -> dict[str, float]:
+    model = build_fig1()
+    sim = Simulator(model.diagram, progress=False)
+    spent: dict[str, float] = defaultdict(float)
+    fired: dict[str, int] = defaultdict(int)
+    clock = time.perf_counter
+
+    def wrap(name, fn, count):
+        def timed(*a):
+            t0 = clock()
+            r = fn(*a)
+            spent[name] += clock() - t0
+            if count:
+                fired[name] += 1
+            return r
+        return timed
+
+    for e in sim.entries:
+        if e.out is not None:
+            e.out = wrap(e.name, e.out, True)
+        if e.upd is not None:
+            e.upd = wrap(e.name, e.upd, e.out is None)
+    names = {id(e.der): e.name for e in sim._cder}
+    sim._stage_der = [(wrap(names[id(d)], d, False), s, i) for d, s, i in sim._stage_der]
+    sim.run(60.0, until=_until(model))
+    return {k: spent[k] / max(fired[k], 1) * 1e6 for k in sorted(spent, key=lambda k: -spent[k])}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+    warnings.simplefilter("ignore")  # the run's BoundWarning is a result, not a bench concern
+    wall, ticks = timed_runs(args.runs)
+    blocks = per_block()
+    out = {"wall_s": wall, "ticks": ticks, "per_tick_us": wall / ticks * 1e6,
+           "per_block_us": blocks}
+    if args.json:
+        print(json.dumps(out))
+        return
+    print(f"case study: {ticks} ticks of 0.5 ms, wall {wall:.3f} s (median of {args.runs}), "
+          f"{wall / ticks * 1e6:.1f} µs per tick, {ticks * 0.0005 / wall:.1f}x real time")
+    print("per block, µs per firing (instrumented run):")
+    for k, v in blocks.items():
+        print(f"  {k:28s} {v:8.2f}")
+
+
+if __name__ == "__main__":
+    main()
