@@ -184,8 +184,11 @@ class DiscreteLTI(Block):
             raise ParameterError(f"DiscreteLTI: 'x0' must be {shape} finite values, got {x0!r}")
         self.x0 = self.x0.reshape(shape)
         self._memo: tuple[Any, Any, np.ndarray] | None = None
+        self._plain = bool(self._C0.shape == (1, self.order) and self._C0[0, 0] == 1.0
+                           and not self._C0[0, 1:].any() and not self._D0.any())
         self._siso = self.channels > 1 or (B.shape[1] == 1 and C.shape[0] == 1)
         if self._siso:
+            self._a1, self._b1 = float(A[0, 0]), float(B[0, 0])
             self._b = B[:, 0][:, None]
             self._c = C[0]
             self._d = float(D[0, 0])
@@ -197,13 +200,18 @@ class DiscreteLTI(Block):
         memo = self._memo  # pure cache: output() and update() of one tick share x_{k+1}
         if memo is not None and memo[0] is x and memo[1] is u:
             return memo[2]
-        xn = self.A.dot(x) + (self._b * u if self._siso else self.B.dot(u)[:, None])
+        if self.order == 1 and self._siso:  # x_{k+1} = a x_k + b u_k per channel
+            xn = (self._a1 * x[0] + self._b1 * u)[None, :]
+        else:
+            xn = self.A.dot(x) + (self._b * u if self._siso else self.B.dot(u)[:, None])
         self._memo = (x, u, xn)
         return xn
 
     def output(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
         if self.updated_output:  # y = C_orig x_{k+1} + D_orig u
             xn = self._next(x, u[0])
+            if self._plain:
+                return xn[0]
             if self._siso:
                 return self._c0.dot(xn) + self._d0 * u[0]
             return self._C0.dot(xn[:, 0]) + self._D0.dot(u[0])
@@ -240,8 +248,8 @@ class FirstOrderLowPass(DiscreteLTI):
         a = _check_cutoff("FirstOrderLowPass", alpha, period)
         n = check_size("FirstOrderLowPass", "n", n)
         x0 = np.broadcast_to(np.asarray(f0, float), (n,)).reshape(1, n)
-        super().__init__(control.tf([a], [1.0, a]), period, channels=n, updated_output=True,
-                         x0=x0)
+        sys = control.ss([[-a]], [[a]], [[1.0]], [[0.0]])  # the state is f itself
+        super().__init__(sys, period, channels=n, updated_output=True, x0=x0)
         self.alpha = a
 
 

@@ -120,7 +120,7 @@ def derive_signals(model: Fig1Model, res: Results) -> tuple[np.ndarray, dict[str
         "q_norm": q_norm,
         "speed_ratio": np.linalg.norm(pdot, axis=1) / p.pdot_max,
         "qd": qd,
-        "tau": res["jc.tau"],
+        "tau": _held(res, "jc.tau", t),
         "sigma_pca": sig_p,
         "sigma_rrs": sig_q,
     }

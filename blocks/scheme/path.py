@@ -46,14 +46,15 @@ class MotionParameter(Block):
         self._T = float(self.period)
 
     def initial_state(self) -> np.ndarray:
-        return np.array([self.lam0, 0.0, 0.0])  # λ, λ̇_{k-1}, λ̇_{k-2}
+        return np.array([self.lam0, 0.0, 0.0])  # λ_k, λ̇_{k-1}, (λ̇_{k-1} - λ̇_{k-2}) / T
 
     def output(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> tuple[np.ndarray, ...]:
-        return x[0:1], x[1:2], np.array([(x[1] - x[2]) / self._T])
+        return x[0:1], x[1:2], x[2:3]
 
     def update(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
-        r = u[0][0]
-        return np.array([x[0] + self._T * r, r, x[1]])
+        r = float(u[0][0])
+        T = self._T
+        return np.array([x[0] + T * r, r, (r - x[1]) / T])
 
 
 class PathGenerator(Block):
@@ -99,7 +100,9 @@ class PathGenerator(Block):
         ddv = ca.jacobian(dv, lam)
         fn = ca.Function("path", [lam], [v, dv, ddv])
         self._check_smooth(fn, lam_range)
-        self._f = CompiledFunction(fn)
+        ld, ldd = ca.SX.sym("lam_dot"), ca.SX.sym("lam_ddot")
+        self._f = CompiledFunction(ca.Function(
+            "path_t", [lam, ld, ldd], [v, dv * ld, ddv * ld**2 + dv * ldd]))
         self.v = lambda x: np.array(fn(x)[0]).ravel()
 
     def _check_smooth(self, fn: ca.Function, lam_range: tuple[float, float]) -> None:
@@ -126,6 +129,9 @@ class PathGenerator(Block):
                 )
 
     def output(self, t: float, x: None, u: list[np.ndarray]) -> tuple[np.ndarray, ...]:
-        v, dv, ddv = self._f(u[0])
-        ld, ldd = u[1][0], u[2][0]
-        return v.copy(), dv * ld, ddv * (ld * ld) + dv * ldd
+        f = self._f
+        a = f.args
+        a[0][0], a[1][0], a[2][0] = u[0][0], u[1][0], u[2][0]
+        f.trigger()
+        r = f.res
+        return r[0].copy(), r[1].copy(), r[2].copy()

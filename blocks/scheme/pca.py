@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from ..constraints.bounds import pc_bound
+from ..constraints.bounds import PCBoundCheck
 from ..constraints.constraint import ConstraintSet
 from ..core import Block, Input, Output, ParameterError, check_positive
 from .switching import normalised_action, replay_bounds
@@ -62,6 +62,7 @@ class PCASwitchingLaw(Block):
         self.amplitude = check_positive("PCASwitchingLaw", "amplitude", amplitude)
         self.alpha = check_positive("PCASwitchingLaw", "alpha", alpha)
         self.check_bound = bool(check_bound)
+        self._bound = PCBoundCheck(constraints, self.alpha) if self.check_bound else None
         self._zero = np.zeros(1)
         self._one = np.ones(1)
 
@@ -71,14 +72,10 @@ class PCASwitchingLaw(Block):
         phi = phi.copy()
         if not active.any():
             return np.zeros(self.m), phi, self._zero, self._one
-        act = active.copy()
         action = normalised_action(k, self.amplitude)
         if not self.check_bound:
             return action, phi, self._zero, self._one
-        cs = self.cset
-        res = pc_bound(grad[:, act], None, cs.K[act], self.alpha, u[2], u[3], u[4], p_star,
-                       p_star_dot, names=cs.active_names(act),
-                       curvature=cs.curvature(p_star, p_star_dot)[act])
+        res = self._bound(u[2], u[3], u[4], p_star, p_star_dot)
         if not res.transversal:
             return action, phi, self._zero, self._zero
         return action, phi, np.array([res.amplitude_bound]), self._one

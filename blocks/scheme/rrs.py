@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from ..constraints.bounds import rr_bound
+from ..constraints.bounds import RRBoundCheck
 from ..constraints.constraint import ConstraintSet
 from ..core import Block, Input, Output, ParameterError, check_positive
 from ..robot.redundancy import NullSpaceBasis
@@ -62,7 +62,8 @@ class NullSpace(Block):
         memo = self._memo  # pure-function cache: same q object and same state -> same result
         if memo is not None and memo[0] is q and memo[1] is x:
             return memo[2]
-        res = self._nsb.basis(self.jacobian(q), x, q)
+        jp, B = self._nsb.basis(self.jacobian(q), x, q)
+        res = (jp.copy(), B.copy())  # own arrays: the solver's buffers are reused
         self._memo = (q, x, res)
         return res
 
@@ -114,6 +115,7 @@ class RRSSwitchingLaw(Block):
         self.amplitude = check_positive("RRSSwitchingLaw", "amplitude", amplitude)
         self.alpha = check_positive("RRSSwitchingLaw", "alpha", alpha)
         self.check_bound = bool(check_bound)
+        self._bound = RRBoundCheck(constraints, self.alpha) if self.check_bound else None
         self._zero = np.zeros(1)
         self._one = np.ones(1)
 
@@ -123,13 +125,10 @@ class RRSSwitchingLaw(Block):
         phi = phi.copy()
         if not active.any():
             return np.zeros(self.n), phi, self._zero, self._one
-        act = active.copy()
         action = normalised_action(B.T.dot(k), self.amplitude)
         if not self.check_bound:
             return action, phi, self._zero, self._one
-        cs = self.cset
-        res = rr_bound(grad[:, act], None, cs.K[act], self.alpha, qd, B, u[3].dot(u[4]), u[5],
-                       names=cs.active_names(act), curvature=cs.curvature(q, qd)[act])
+        res = self._bound(q, qd, B, u[3].dot(u[4]), u[5])
         if not res.transversal:
             return action, phi, self._zero, self._zero
         return action, phi, np.array([res.amplitude_bound]), self._one
