@@ -8,7 +8,7 @@ from typing import Any
 import control
 import numpy as np
 
-from .core import Block, Input, Output, ParameterError
+from .core import Block, Input, Output, ParameterError, check_size
 
 __all__ = ["StateSpace", "ODE"]
 
@@ -34,7 +34,11 @@ class StateSpace(Block):
         self.A, self.B, self.C, self.D = (np.asarray(m, float) for m in (ss.A, ss.B, ss.C, ss.D))
         self.n_x, self.n_in, self.n_out = self.A.shape[0], self.B.shape[1], self.C.shape[0]
         self.outputs = (Output("n_out", feedthrough=bool(np.any(self.D != 0)), name="y"),)
-        self.x0 = np.zeros(self.n_x) if x0 is None else np.asarray(x0, float).reshape(self.n_x)
+        self.x0 = np.zeros(self.n_x) if x0 is None else np.asarray(x0, float).ravel()
+        if self.x0.size != self.n_x or not np.isfinite(self.x0).all():
+            raise ParameterError(
+                f"StateSpace: 'x0' must be {self.n_x} finite values, got {x0!r}"
+            )
 
     def initial_state(self) -> np.ndarray:
         return self.x0.copy()
@@ -71,7 +75,7 @@ class ODE(Block):
         self.x0 = np.asarray(x0, float).ravel().copy()
         if not np.isfinite(self.x0).all():
             raise ParameterError(f"ODE: 'x0' must be finite, got {x0!r}")
-        self.n_x, self.n_in = self.x0.size, int(n_in)
+        self.n_x, self.n_in = self.x0.size, check_size("ODE", "n_in", n_in)
 
     def initial_state(self) -> np.ndarray:
         return self.x0.copy()

@@ -84,10 +84,10 @@ def as_period(value: Any, what: str = "period") -> Fraction:
     """
     if isinstance(value, bool):
         raise PeriodError(f"{what} must be a number of seconds, got {value!r}")
+    if isinstance(value, float) and not math.isfinite(value):
+        raise PeriodError(f"{what} must be finite, got {value!r}")
     try:
         if isinstance(value, float):
-            if not math.isfinite(value):
-                raise PeriodError(f"{what} must be finite, got {value!r}")
             frac = Fraction(value).limit_denominator(MAX_DENOMINATOR)
             if value == 0 or abs(float(frac) - value) > 1e-12 * abs(value):
                 frac = Fraction(value)

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from .core import Block, Input, Output, ParameterError
+from .core import Block, Input, Output, ParameterError, check_size
 
 __all__ = ["FunctionBlock"]
 
@@ -45,8 +45,10 @@ class FunctionBlock(Block):
         if not outputs:
             raise ParameterError("FunctionBlock: needs at least one output")
         self.fn = fn
-        self.inputs = tuple(Input(int(n), name=k) for k, n in inputs.items())
-        self.outputs = tuple(Output(int(n), feedthrough=feedthrough, name=k)
+        self.inputs = tuple(Input(check_size("FunctionBlock", f"inputs[{k!r}]", n), name=k)
+                            for k, n in inputs.items())
+        self.outputs = tuple(Output(check_size("FunctionBlock", f"outputs[{k!r}]", n),
+                                    feedthrough=feedthrough, name=k)
                              for k, n in outputs.items())
         self._single = len(outputs) == 1
 

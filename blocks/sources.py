@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from .core import Block, Output, ParameterError
+from .core import Block, Output, ParameterError, check_size
 
 __all__ = ["Constant", "TimeFunction"]
 
@@ -53,7 +53,7 @@ class TimeFunction(Block):
         super().__init__(period=period)
         if not callable(fn):
             raise ParameterError(f"TimeFunction: 'fn' must be callable, got {fn!r}")
-        self.fn, self.n = fn, int(n)
+        self.fn, self.n = fn, check_size("TimeFunction", "n", n)
 
     def output(self, t: float, x: None, u: list[np.ndarray]) -> np.ndarray:
         return np.asarray(self.fn(t), dtype=float).reshape(self.n)

@@ -16,6 +16,7 @@ Drake):
 
 from __future__ import annotations
 
+import functools
 import math
 import platform
 import time as _time
@@ -93,7 +94,7 @@ class Simulator:
         self.progress = progress
         self.base = self._base_tick(dt)
         self._build(log)
-        self.reset()
+        self.k = 0  # states are created by `reset`, which every `run` calls first
 
     # -- setup ------------------------------------------------------------------------------
     def _base_tick(self, dt: Any) -> Fraction:
@@ -153,8 +154,10 @@ class Simulator:
                     self._patterns.append(self._pattern(key))
                 phase[k] = keyed[key]
             self._phase = phase
+            self._sched = [self._patterns[p] for p in phase.tolist()]
         else:
             self._phase = None
+            self._sched = None
         self._cont_all = [e for e in entries if e.block.is_continuous]
         # logging
         if log == "all":
@@ -183,6 +186,7 @@ class Simulator:
     def reset(self) -> None:
         """Put every state back to its initial value (as a fresh simulator would)."""
         self.k = 0
+        self._failing: _Entry | None = None
         self.states: list[Any] = []
         xs = []
         self._cslices: dict[int, slice] = {}
@@ -202,8 +206,15 @@ class Simulator:
         self._cder = [e for e in self.entries if e.bi in self._cslices]
         self._stage_out = [(e, self._cslices.get(e.bi)) for e in self._stage_blocks()]
         self._stage_der = [(e.der, self._cslices[e.bi], e.idx) for e in self._cder]
+        # the common case (one plant, discrete inputs held over the step) skips the generic
+        # per-stage bookkeeping; the arithmetic is the same, operation for operation
+        self._rk4_single = (
+            (self._stage_der[0][0], self._stage_der[0][2])
+            if len(self._stage_der) == 1 and not self._stage_out else None
+        )
         h = float(self.base)
         self._K = np.zeros((4, self.X.size))
+        self._Krows = tuple(self._K)
         self._xs = np.zeros(self.X.size)
         self._w = np.array([h / 6, h / 3, h / 3, h / 6])
         self._hh = np.float64(h / 2)
@@ -266,6 +277,7 @@ class Simulator:
         h = num / den
         vals, states, counts = self.vals, self.states, log.counts
         cur: _Entry | None = None
+        sched, hyper = self._sched, self.hyper
         stop_reason = "t_end"
         k = 0
         t = 0.0
@@ -273,17 +285,17 @@ class Simulator:
             self._first_tick()
             while k <= k_end:
                 t = k * num / den
-                outs, upds = self._pattern_at(k)
+                outs, upds = sched[k % hyper] if sched is not None else self._pattern_at(k)
                 for cur in outs:
                     y = cur.out(t, states[cur.bi], [vals[i] for i in cur.idx])
                     if cur.no == 1:
                         vals[cur.o0] = y
                     else:
                         vals[cur.o0:cur.o0 + cur.no] = y
-                    if cur.logs:
+                    if cur.logs:  # by reference: outputs are never mutated later
                         c = counts[cur.bi]
-                        for buf, sl in cur.logs:
-                            buf[c] = vals[sl]
+                        for refs, sl in cur.logs:
+                            refs[c] = vals[sl]
                         counts[cur.bi] = c + 1
                 for cur in upds:
                     states[cur.bi] = cur.upd(t, states[cur.bi], [vals[i] for i in cur.idx])
@@ -295,7 +307,11 @@ class Simulator:
                 if k > k_end:
                     break
                 if self._cder:
-                    self._integrate(t, h)
+                    try:
+                        self._integrate(t, h)
+                    except NonFiniteValueError:
+                        log.check_finite()  # a logged non-finite input is the real culprit
+                        raise
                 if not k % _CHECK_EVERY:
                     log.check_finite()
                     bar.update(k * h)
@@ -310,6 +326,8 @@ class Simulator:
             if isinstance(exc, SimulationError):
                 exc.results = res
                 raise
+            if cur is None:
+                cur = self._failing
             if cur is None:
                 raise SimulationError(
                     f"run failed at t={t:.6g} s while integrating the continuous states: "
@@ -328,13 +346,29 @@ class Simulator:
         self.k = k
         res = log.results(k, _time.perf_counter() - start_wall, stop_reason)
         self._finalize()
+        self._summarize(res)
         return res
+
+    def _summarize(self, res: Results) -> None:
+        """Let each block summarise its own logged outputs (e.g. the u+ bound checks)."""
+        for e in self.entries:
+            if type(e.block).summarize is Block.summarize:
+                continue
+            logs = {}
+            for p in e.block.outputs:
+                key = f"{e.name}.{p.name}"
+                if key in res:
+                    logs[p.name] = (res.time(key), res[key])
+            out = e.block.summarize(logs)
+            if out is not None:
+                res.summary[e.name] = out
 
     def _first_tick(self) -> None:
         """Evaluate the tick-0 outputs once with shape checks, so that a block returning the
         wrong shape is named before the run (the state is untouched: outputs are pure)."""
         vals, states = self.vals, self.states
         for e in self._pattern_at(0)[0]:
+            self._failing = e
             y = e.out(0.0, states[e.bi], [vals[i] for i in e.idx])
             ys = (y,) if e.no == 1 else tuple(y)
             if len(ys) != e.no:
@@ -349,6 +383,7 @@ class Simulator:
                         f"block {e.name!r} output {p.name!r} has shape {got}, declared {want}"
                     )
                 vals[e.o0 + j] = v
+        self._failing = None
 
     def _finalize(self) -> None:
         for e in self.entries:
@@ -368,9 +403,23 @@ class Simulator:
 
     def _integrate(self, t: float, h: float) -> None:
         X = self.X
+        self._t_last = t
         if self.integrator == "rk4":
             K, xs, w, hh = self._K, self._xs, self._w, self._hh
             vals = self.vals
+            if self._rk4_single is not None:  # X is that block's whole state
+                der, idx = self._rk4_single
+                u = [vals[i] for i in idx]
+                K0, K1, K2, K3 = self._Krows
+                K0[:] = der(t, X, u)
+                np.add(X, hh * K0, out=xs)
+                K1[:] = der(t + 0.5 * h, xs, u)
+                np.add(X, hh * K1, out=xs)
+                K2[:] = der(t + 0.5 * h, xs, u)
+                np.add(X, h * K2, out=xs)
+                K3[:] = der(t + h, xs, u)
+                self._advance(X + w.dot(K))
+                return
             for der, s, idx in self._stage_der:  # outputs at (t, X): from the output phase
                 K[0, s] = der(t, X[s], [vals[i] for i in idx])
             np.add(X, hh * K[0], out=xs)
@@ -379,7 +428,7 @@ class Simulator:
             self._eval_cont(t + 0.5 * h, xs, K[2])
             np.add(X, h * K[2], out=xs)
             self._eval_cont(t + h, xs, K[3])
-            X += w.dot(K)
+            self._advance(X + w.dot(K))
         else:
             from scipy.integrate import solve_ivp
 
@@ -392,22 +441,43 @@ class Simulator:
                             atol=self.atol)
             if not sol.success:
                 raise RuntimeError(f"solve_ivp failed: {sol.message}")
-            X[:] = sol.y[:, -1]
+            self._advance(sol.y[:, -1].copy())
+
+    def _advance(self, X: np.ndarray) -> None:
+        """Take the new continuous state as a *new* array: a state (or an output that is a view
+        of it) handed to a block or logged earlier is never changed afterwards."""
+        self.X = X
+        states = self.states
+        for bi, sl in self._cslices.items():
+            states[bi] = X[sl]
         if not math.isfinite(X.dot(X)):
-            bad = [e.name for e in self._cder if not np.isfinite(X[self._cslices[e.bi]]).all()]
+            self._nonfinite(self._t_last, float(self.base))
+
+    def _nonfinite(self, t: float, h: float) -> None:
+        """Raise for a NaN/inf continuous state (a finite but huge X only overflows X.X)."""
+        X = self.X
+        bad = [e.name for e in self._cder if not np.isfinite(X[self._cslices[e.bi]]).all()]
+        if bad:
             raise NonFiniteValueError(
                 f"non-finite continuous state of block(s) {bad} after t={t:.6g} s",
-                bad[0] if bad else "<integrator>", t + h, {}, None,
+                bad[0], t + h, {}, None,
             )
 
 
 class _Log:
-    """Preallocated logs of one run, with incremental finiteness checks."""
+    """Preallocated logs of one run.
+
+    In the hot loop a logged output costs one store of a reference into a preallocated list
+    (blocks never mutate an array after returning it, see `blocks.core`); every
+    ``_CHECK_EVERY`` ticks the new references are copied into the preallocated NumPy buffer
+    in one vectorised step and checked for NaN/inf.
+    """
 
     def __init__(self, sim: Simulator, k_end: int) -> None:
         self.sim = sim
         self.counts = [0] * len(sim.entries)
         self.bufs: dict[int, np.ndarray] = {}
+        self.refs: dict[int, list[Any]] = {}
         self.owner: dict[int, _Entry] = {}
         self.checked: dict[int, int] = {}
         for e in sim.entries:
@@ -416,26 +486,31 @@ class _Log:
                 self.owner[e.o0 + j] = e
         for s in sim._log_slots:
             e = self.owner[s]
-            buf = np.full((k_end // e.stride + 1,) + sim._shapes[s], np.nan)
-            self.bufs[s] = buf
+            n = k_end // e.stride + 1
+            self.bufs[s] = np.full((n,) + sim._shapes[s], np.nan)
+            self.refs[s] = [None] * n
             self.checked[s] = 0
-            e.logs.append((buf, s))
+            e.logs.append((self.refs[s], s))
 
     def check_finite(self) -> None:
-        """Raise `NonFiniteValueError` at the first NaN/inf logged since the last check."""
+        """Move the new references into the buffers; raise `NonFiniteValueError` at the
+        first NaN/inf logged since the last check."""
         first = None
         for s, buf in self.bufs.items():
             e = self.owner[s]
             c0, c = self.checked[s], self.counts[e.bi]
             if c == c0:
                 continue
+            refs = self.refs[s]
+            buf[c0:c] = refs[c0:c]
+            refs[c0:c] = [None] * (c - c0)
+            self.checked[s] = c
             ok = np.isfinite(buf[c0:c].reshape(c - c0, -1)).all(axis=1)
             if not ok.all():
                 j = c0 + int(np.argmin(ok))
                 tj = j * e.stride * self.sim.base.numerator / self.sim.base.denominator
                 if first is None or tj < first[0]:
                     first = (tj, s, e)
-            self.checked[s] = c
         if first is not None:
             tj, s, e = first
             raise NonFiniteValueError(
@@ -448,6 +523,10 @@ class _Log:
         signals, strides = {}, {}
         for s, buf in self.bufs.items():
             e = self.owner[s]
+            c0, c = self.checked[s], self.counts[e.bi]
+            if c > c0:  # not yet moved (a failure between checks): move, keep NaN as logged
+                buf[c0:c] = self.refs[s][c0:c]
+                self.checked[s] = c
             signals[sim._slot_names[s]] = buf[:self.counts[e.bi]]
             strides[sim._slot_names[s]] = e.stride
         meta = {
@@ -477,6 +556,12 @@ class _Log:
 
 
 def _versions() -> dict[str, str]:
+    return dict(_versions_cached())
+
+
+@functools.cache
+def _versions_cached() -> tuple[tuple[str, str], ...]:
+    """Package versions, looked up once per process (the lookup costs ~4 ms)."""
     import importlib.metadata as md
 
     out = {"python": platform.python_version()}
@@ -485,4 +570,4 @@ def _versions() -> dict[str, str]:
             out[pkg] = md.version(pkg)
         except md.PackageNotFoundError:
             pass
-    return out
+    return tuple(out.items())
