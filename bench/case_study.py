@@ -63,8 +63,9 @@ def per_block() -> dict[str, float]:
             e.out = wrap(e.name, e.out, True)
         if e.upd is not None:
             e.upd = wrap(e.name, e.upd, e.out is None)
-    names = {id(e.der): e.name for e in sim._cder}
-    sim._stage_der = [(wrap(names[id(d)], d, False), s, i) for d, s, i in sim._stage_der]
+    for e in sim.entries:  # continuous derivatives (run() builds its stage lists from e.der)
+        if e.block.is_continuous:
+            e.der = wrap(e.name, e.der, False)
     sim.run(60.0, until=_until(model))
     return {k: spent[k] / max(fired[k], 1) * 1e6 for k in sorted(spent, key=lambda k: -spent[k])}
 

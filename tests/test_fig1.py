@@ -1,0 +1,91 @@
+"""The Fig. 1 diagram: its boxes and rates, bad parameters, the FMU swap, the CLI."""
+
+from __future__ import annotations
+
+import json
+import warnings
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+from blocks import ParameterError, PeriodError
+from diagrams import Simulator
+from diagrams.fig1 import Fig1Params, build_fig1
+
+
+@pytest.fixture(scope="module")
+def model():
+    return build_fig1()
+
+
+def test_every_box_of_fig1_is_a_block_with_its_rate(model):
+    flat = model.diagram.flatten()
+    blocks = flat.blocks
+    # Fig. 1 boxes, and the sub-blocks of Figs 2-4
+    for name in ("lam", "path", "pca.law", "pca.filt", "pca.add", "p_star_dot", "kin",
+                 "rrs.nullspace", "rrs.law", "rrs.filt", "rrs.add", "rrs.resolve",
+                 "saa.law_w", "saa.law_j", "saa.filt_w", "saa.filt_j", "saa.scale",
+                 "hold", "jc", "robot", "sensor_q", "sensor_qd"):
+        assert name in blocks, name
+    algorithms = ("lam", "path", "pca.law", "kin", "rrs.law", "saa.scale", "rrs.resolve")
+    assert {blocks[n].period for n in algorithms} == {Fraction(1, 2000)}
+    assert {blocks[n].period for n in ("hold", "sensor_q", "sensor_qd")} == {Fraction(1, 200)}
+    assert blocks["robot"].period is None and blocks["jc"].period is None
+    assert Simulator(model.diagram).base == Fraction(1, 2000)
+
+
+@pytest.mark.parametrize(("field", "value", "match"), [
+    ("K_p", -20.0, "'K_p' must be finite and > 0"),
+    ("alpha_PC", 2000.0, "alpha_PC=2000.0 rad/s is too fast"),
+    ("q_mid", [0.0, 1.0], "'q_mid' must be 5 finite values"),
+    ("qdot_max", [1.0, 1.0, -1.0, 1.0, 1.0], "'qdot_max' must be > 0"),
+    ("u_SMb", float("nan"), "'u_SMb' must be finite"),
+])
+def test_bad_parameters_are_refused_before_anything_is_built(field, value, match):
+    p = Fig1Params(**{field: value})
+    with pytest.raises(ParameterError, match=match):
+        build_fig1(p)
+
+
+def test_bad_period_is_refused():
+    with pytest.raises(PeriodError, match="T_s"):
+        build_fig1(Fig1Params(T_s=1 / 3000))
+
+
+def _short_run(plant):
+    m = build_fig1(plant=plant)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return Simulator(m.diagram, progress=False).run(1.5)
+
+
+def test_fmu_plant_swaps_in_with_the_same_trajectories():
+    native, fmu = _short_run("native"), _short_run("fmu")
+    assert fmu.metadata["blocks"]["robot"]["type"].startswith("FMU")
+    for name in ("robot.q", "robot.qd", "jc.tau", "pca.add.y", "rrs.resolve.qd_d"):
+        assert native[name].shape == fmu[name].shape
+        assert np.abs(native[name] - fmu[name]).max() <= 1e-6, name
+    for name in ("pca.law.phi", "rrs.law.phi"):  # the same active sets, tick by tick
+        assert ((native[name] >= 0) == (fmu[name] >= 0)).all()
+    assert ((native["pca.law.phi"] >= 0).any(axis=0)).sum() >= 1  # the run reaches the canvas
+
+
+def test_cli_run_writes_figures_results_and_summary(tmp_path, capsys):
+    from diagrams.case_study import run_case_study
+    from diagrams.cli import main
+    from diagrams.results import Results
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert main(["run", "--out", str(tmp_path), "--no-progress"]) == 0
+    case = run_case_study()  # the same (cached) run
+    for k in range(5, 13):
+        assert (tmp_path / f"fig{k:02d}.png").stat().st_size > 10_000
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["t_finish"] == pytest.approx(case.summary["t_finish"])
+    assert summary["steps"] == case.results.metadata["ticks"]
+    assert [c["holds"] for c in summary["claims"]] == [c["holds"] for c in case.summary["claims"]]
+    res = Results.load(tmp_path / "results.npz")
+    np.testing.assert_array_equal(res["robot.q"], case.results["robot.q"])
+    assert "lambda reached 2*pi" in capsys.readouterr().out
