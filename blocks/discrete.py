@@ -200,7 +200,9 @@ class DiscreteLTI(Block):
         memo = self._memo  # pure cache: output() and update() of one tick share x_{k+1}
         if memo is not None and memo[0] is x and memo[1] is u:
             return memo[2]
-        if self.order == 1 and self._siso:  # x_{k+1} = a x_k + b u_k per channel
+        if self.order == 1 and self.channels == 1 and self._siso:  # scalar: plain floats
+            xn = np.array([[self._a1 * float(x[0, 0]) + self._b1 * float(u[0])]])
+        elif self.order == 1 and self._siso:  # x_{k+1} = a x_k + b u_k per channel
             xn = (self._a1 * x[0] + self._b1 * u)[None, :]
         else:
             xn = self.A.dot(x) + (self._b * u if self._siso else self.B.dot(u)[:, None])

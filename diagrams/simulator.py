@@ -43,7 +43,7 @@ _CHECK_EVERY = 1024  # ticks between finiteness checks of the logs
 class _Entry:
     """One block as the hot loop sees it (plain attributes, no lookups per tick)."""
 
-    __slots__ = ("bi", "name", "block", "out", "upd", "der", "idx", "o0", "no", "logs", "stride")
+    __slots__ = ("bi", "name", "block", "out", "upd", "der", "idx", "o0", "no", "stride")
 
     def __init__(self, bi: int, name: str, block: Block, idx: tuple[int, ...], o0: int) -> None:
         self.bi, self.name, self.block, self.idx, self.o0 = bi, name, block, idx, o0
@@ -51,7 +51,6 @@ class _Entry:
         self.out = block.output if self.no else None
         self.upd = block.update if block.has_update else None
         self.der = block.derivative
-        self.logs: list[tuple[np.ndarray, int]] = []
         self.stride = 1
 
 
@@ -215,7 +214,6 @@ class Simulator:
         h = float(self.base)
         self._K = np.zeros((4, self.X.size))
         self._Krows = tuple(self._K)
-        self._xs = np.zeros(self.X.size)
         self._w = np.array([h / 6, h / 3, h / 3, h / 6])
         self._hh = np.float64(h / 2)
 
@@ -276,8 +274,9 @@ class Simulator:
         num, den = base.numerator, base.denominator
         h = num / den
         vals, states, counts = self.vals, self.states, log.counts
-        cur: _Entry | None = None
-        sched, hyper = self._sched, self.hyper
+        cur: tuple | None = None
+        hyper = self.hyper
+        run_sched = None if self._sched is None else [log.plan(p) for p in self._sched]
         stop_reason = "t_end"
         k = 0
         t = 0.0
@@ -285,20 +284,22 @@ class Simulator:
             self._first_tick()
             while k <= k_end:
                 t = k * num / den
-                outs, upds = sched[k % hyper] if sched is not None else self._pattern_at(k)
+                outs, upds = run_sched[k % hyper] if run_sched is not None else \
+                    log.plan(self._pattern_at(k))
                 for cur in outs:
-                    y = cur.out(t, states[cur.bi], [vals[i] for i in cur.idx])
-                    if cur.no == 1:
-                        vals[cur.o0] = y
+                    out, bi, idx, o0, no, refs, _ = cur
+                    y = out(t, states[bi], [vals[i] for i in idx])
+                    if no == 1:
+                        vals[o0] = y
                     else:
-                        vals[cur.o0:cur.o0 + cur.no] = y
-                    if cur.logs:  # by reference: outputs are never mutated later
-                        c = counts[cur.bi]
-                        for refs, sl in cur.logs:
-                            refs[c] = vals[sl]
-                        counts[cur.bi] = c + 1
+                        vals[o0:o0 + no] = y
+                    if refs is not None:  # by reference: outputs are never mutated later
+                        c = counts[bi]
+                        refs[c] = y
+                        counts[bi] = c + 1
                 for cur in upds:
-                    states[cur.bi] = cur.upd(t, states[cur.bi], [vals[i] for i in cur.idx])
+                    upd, bi, idx, _ = cur
+                    states[bi] = upd(t, states[bi], [vals[i] for i in idx])
                 cur = None
                 k += 1
                 if stop_slot is not None and stop_pred(vals[stop_slot]):
@@ -326,8 +327,7 @@ class Simulator:
             if isinstance(exc, SimulationError):
                 exc.results = res
                 raise
-            if cur is None:
-                cur = self._failing
+            cur = cur[-1] if cur is not None else self._failing  # the tuple's last item: _Entry
             if cur is None:
                 raise SimulationError(
                     f"run failed at t={t:.6g} s while integrating the continuous states: "
@@ -405,29 +405,26 @@ class Simulator:
         X = self.X
         self._t_last = t
         if self.integrator == "rk4":
-            K, xs, w, hh = self._K, self._xs, self._w, self._hh
+            K, w, hh = self._K, self._w, self._hh
             vals = self.vals
             if self._rk4_single is not None:  # X is that block's whole state
                 der, idx = self._rk4_single
                 u = [vals[i] for i in idx]
                 K0, K1, K2, K3 = self._Krows
                 K0[:] = der(t, X, u)
-                np.add(X, hh * K0, out=xs)
+                xs = X + hh * K0  # fresh arrays: nothing handed to a block is changed later
                 K1[:] = der(t + 0.5 * h, xs, u)
-                np.add(X, hh * K1, out=xs)
+                xs = X + hh * K1
                 K2[:] = der(t + 0.5 * h, xs, u)
-                np.add(X, h * K2, out=xs)
+                xs = X + h * K2
                 K3[:] = der(t + h, xs, u)
                 self._advance(X + w.dot(K))
                 return
             for der, s, idx in self._stage_der:  # outputs at (t, X): from the output phase
                 K[0, s] = der(t, X[s], [vals[i] for i in idx])
-            np.add(X, hh * K[0], out=xs)
-            self._eval_cont(t + 0.5 * h, xs, K[1])
-            np.add(X, hh * K[1], out=xs)
-            self._eval_cont(t + 0.5 * h, xs, K[2])
-            np.add(X, h * K[2], out=xs)
-            self._eval_cont(t + h, xs, K[3])
+            self._eval_cont(t + 0.5 * h, X + hh * K[0], K[1])
+            self._eval_cont(t + 0.5 * h, X + hh * K[1], K[2])
+            self._eval_cont(t + h, X + h * K[2], K[3])
             self._advance(X + w.dot(K))
         else:
             from scipy.integrate import solve_ivp
@@ -467,45 +464,65 @@ class Simulator:
 class _Log:
     """Preallocated logs of one run.
 
-    In the hot loop a logged output costs one store of a reference into a preallocated list
-    (blocks never mutate an array after returning it, see `blocks.core`); every
-    ``_CHECK_EVERY`` ticks the new references are copied into the preallocated NumPy buffer
-    in one vectorised step and checked for NaN/inf.
+    In the hot loop a firing of a logged block costs one store of a reference to its output
+    (or output tuple) into a preallocated list: blocks never mutate an array after returning
+    it (see `blocks.core`). Every ``_CHECK_EVERY`` ticks the new references are copied into
+    the preallocated NumPy buffer of each logged port in one vectorised step and checked for
+    NaN/inf.
     """
 
     def __init__(self, sim: Simulator, k_end: int) -> None:
         self.sim = sim
         self.counts = [0] * len(sim.entries)
         self.bufs: dict[int, np.ndarray] = {}
-        self.refs: dict[int, list[Any]] = {}
+        self.refs: dict[int, list[Any]] = {}  # by block index
         self.owner: dict[int, _Entry] = {}
-        self.checked: dict[int, int] = {}
+        self.slots: dict[int, list[tuple[int, int | None]]] = {}  # block -> (slot, port j)
+        self.moved: dict[int, int] = {}
         for e in sim.entries:
-            e.logs = []
             for j in range(e.no):
                 self.owner[e.o0 + j] = e
         for s in sim._log_slots:
             e = self.owner[s]
             n = k_end // e.stride + 1
             self.bufs[s] = np.full((n,) + sim._shapes[s], np.nan)
-            self.refs[s] = [None] * n
-            self.checked[s] = 0
-            e.logs.append((self.refs[s], s))
+            if e.bi not in self.refs:
+                self.refs[e.bi] = [None] * n
+                self.slots[e.bi] = []
+                self.moved[e.bi] = 0
+            self.slots[e.bi].append((s, None if e.no == 1 else s - e.o0))
+
+    def plan(self, pattern: tuple[list[_Entry], list[_Entry]]) -> tuple[list, list]:
+        """The hot loop's view of a schedule pattern: plain tuples, no attribute lookups."""
+        outs, upds = pattern
+        return (
+            [(e.out, e.bi, e.idx, e.o0, e.no, self.refs.get(e.bi), e) for e in outs],
+            [(e.upd, e.bi, e.idx, e) for e in upds],
+        )
+
+    def _move(self) -> list[tuple[int, int, int]]:
+        """Copy the references logged since the last call into the buffers, then drop them."""
+        moved = []
+        for bi, slots in self.slots.items():
+            c0, c = self.moved[bi], self.counts[bi]
+            if c == c0:
+                continue
+            refs = self.refs[bi]
+            for s, j in slots:
+                buf = self.bufs[s]
+                buf[c0:c] = refs[c0:c] if j is None else [r[j] for r in refs[c0:c]]
+                moved.append((s, c0, c))
+            refs[c0:c] = [None] * (c - c0)
+            self.moved[bi] = c
+        return moved
 
     def check_finite(self) -> None:
         """Move the new references into the buffers; raise `NonFiniteValueError` at the
         first NaN/inf logged since the last check."""
         first = None
-        for s, buf in self.bufs.items():
+        for s, c0, c in self._move():
             e = self.owner[s]
-            c0, c = self.checked[s], self.counts[e.bi]
-            if c == c0:
-                continue
-            refs = self.refs[s]
-            buf[c0:c] = refs[c0:c]
-            refs[c0:c] = [None] * (c - c0)
-            self.checked[s] = c
-            ok = np.isfinite(buf[c0:c].reshape(c - c0, -1)).all(axis=1)
+            ok = np.isfinite(self.bufs[s][c0:c].reshape(c - c0, -1)).all(axis=1)
             if not ok.all():
                 j = c0 + int(np.argmin(ok))
                 tj = j * e.stride * self.sim.base.numerator / self.sim.base.denominator
@@ -520,13 +537,10 @@ class _Log:
 
     def results(self, k: int, wall: float, reason: str) -> Results:
         sim = self.sim
+        self._move()  # what was logged since the last check (NaN kept as logged)
         signals, strides = {}, {}
         for s, buf in self.bufs.items():
             e = self.owner[s]
-            c0, c = self.checked[s], self.counts[e.bi]
-            if c > c0:  # not yet moved (a failure between checks): move, keep NaN as logged
-                buf[c0:c] = self.refs[s][c0:c]
-                self.checked[s] = c
             signals[sim._slot_names[s]] = buf[:self.counts[e.bi]]
             strides[sim._slot_names[s]] = e.stride
         meta = {

@@ -9,6 +9,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+import casadi as ca
 import numpy as np
 
 from ..compiled import CompiledFunction
@@ -73,9 +74,11 @@ class RobotPlant(Block):
         self.qd0 = _joint_vector("RobotPlant", "qd0", qd0, self.n)
         fd = chain.forward_dynamics_function(friction=friction, motor_inertia=motor_inertia)
         self.native = native
-        self._fd = CompiledFunction(fd, jit=self.native)
-        self._q, self._qd, self._tau = self._fd.args
-        self._qdd = self._fd.res[0]
+        x, tau = ca.SX.sym("x", 2 * self.n), ca.SX.sym("tau", self.n)
+        xdot = ca.vertcat(x[self.n:], fd(x[: self.n], x[self.n:], tau))
+        self._f = CompiledFunction(ca.Function("robot_xdot", [x, tau], [xdot]), jit=self.native)
+        self._x, self._u = self._f.args
+        self._xdot = self._f.res[0]
 
     def initial_state(self) -> np.ndarray:
         return np.concatenate([self.q0, self.qd0])
@@ -85,12 +88,10 @@ class RobotPlant(Block):
         return x[:n].copy(), x[n:].copy()
 
     def derivative(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
-        n = self.n
-        self._q[...] = x[:n]
-        self._qd[...] = x[n:]
-        self._tau[...] = u[0]
-        self._fd.trigger()
-        return np.concatenate((x[n:], self._qdd))
+        self._x[...] = x
+        self._u[...] = u[0]
+        self._f.trigger()
+        return self._xdot.copy()
 
 
 class InverseDynamicsJointController(Block):

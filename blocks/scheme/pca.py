@@ -63,6 +63,7 @@ class PCASwitchingLaw(Block):
         self.alpha = check_positive("PCASwitchingLaw", "alpha", alpha)
         self.check_bound = bool(check_bound)
         self._bound = PCBoundCheck(constraints, self.alpha) if self.check_bound else None
+        self._u0 = np.zeros(self.m)
         self._zero = np.zeros(1)
         self._one = np.ones(1)
 
@@ -71,7 +72,7 @@ class PCASwitchingLaw(Block):
         sigma, grad, phi, active, k = self.cset.evaluate(p_star, p_star_dot)
         phi = phi.copy()
         if not active.any():
-            return np.zeros(self.m), phi, self._zero, self._one
+            return self._u0, phi, self._zero, self._one
         action = normalised_action(k, self.amplitude)
         if not self.check_bound:
             return action, phi, self._zero, self._one

@@ -116,17 +116,23 @@ class RRSSwitchingLaw(Block):
         self.alpha = check_positive("RRSSwitchingLaw", "alpha", alpha)
         self.check_bound = bool(check_bound)
         self._bound = RRBoundCheck(constraints, self.alpha) if self.check_bound else None
+        self._memo: tuple[Any, ...] | None = None
+        self._u0 = np.zeros(self.n)
         self._zero = np.zeros(1)
         self._one = np.ones(1)
 
     def output(self, t: float, x: None, u: list[np.ndarray]) -> tuple[np.ndarray, ...]:
         q, qd, B = u[0], u[1], u[2]
-        sigma, grad, phi, active, k = self.cset.evaluate(q, qd)
-        phi = phi.copy()
-        if not active.any():
-            return np.zeros(self.n), phi, self._zero, self._one
-        action = normalised_action(B.T.dot(k), self.amplitude)
-        if not self.check_bound:
+        memo = self._memo  # pure cache: the sensor holds q, q̇ (and so B) for T_R
+        if memo is not None and memo[0] is q and memo[1] is qd and memo[2] is B:
+            action, phi, any_active = memo[3]
+        else:
+            sigma, grad, phi, active, k = self.cset.evaluate(q, qd)
+            phi = phi.copy()
+            any_active = bool(active.any())
+            action = normalised_action(B.T.dot(k), self.amplitude) if any_active else self._u0
+            self._memo = (q, qd, B, (action, phi, any_active))
+        if not any_active or not self.check_bound:
             return action, phi, self._zero, self._one
         res = self._bound(q, qd, B, u[3].dot(u[4]), u[5])
         if not res.transversal:
