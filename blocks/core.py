@@ -4,8 +4,8 @@ A block is a small class that declares its ports as class attributes and impleme
 three methods, each with one job:
 
 ``output(t, x, u)``
-    the block's outputs at time ``t`` from its state ``x`` and its inputs ``u`` (a list of
-    arrays in the order the inputs are declared). Returns one array when the block has one
+    the block's outputs at time ``t`` from its state ``x`` and its inputs ``u`` (a sequence
+    of arrays in the order the inputs are declared; never mutate them). Returns one array when the block has one
     output, else a tuple in declared order.
 ``update(t, x, u)``
     discrete blocks: the next discrete state (called after every block has produced its

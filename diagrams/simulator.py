@@ -23,6 +23,7 @@ import time as _time
 from collections.abc import Callable
 from fractions import Fraction
 from math import gcd, lcm
+from operator import itemgetter
 from typing import Any
 
 import numpy as np
@@ -40,13 +41,23 @@ _MAX_SCHEDULE = 1 << 20  # hyperperiods longer than this are scheduled by modulo
 _CHECK_EVERY = 1024  # ticks between finiteness checks of the logs
 
 
+def _getter(idx: tuple[int, ...]) -> Callable[[list[Any]], tuple[Any, ...]]:
+    if len(idx) >= 2:
+        return itemgetter(*idx)
+    if len(idx) == 1:
+        i = idx[0]
+        return lambda v: (v[i],)
+    return lambda v: ()
+
+
 class _Entry:
     """One block as the hot loop sees it (plain attributes, no lookups per tick)."""
 
-    __slots__ = ("bi", "name", "block", "out", "upd", "der", "idx", "o0", "no", "stride")
+    __slots__ = ("bi", "name", "block", "out", "upd", "der", "idx", "get", "o0", "no", "stride")
 
     def __init__(self, bi: int, name: str, block: Block, idx: tuple[int, ...], o0: int) -> None:
         self.bi, self.name, self.block, self.idx, self.o0 = bi, name, block, idx, o0
+        self.get = _getter(idx)  # vals -> the block's inputs (a tuple), no per-call list
         self.no = len(block.outputs)
         self.out = block.output if self.no else None
         self.upd = block.update if block.has_update else None
@@ -204,7 +215,7 @@ class Simulator:
         self.vals: list[Any] = [np.zeros(s) for s in self._shapes]
         self._cder = [e for e in self.entries if e.bi in self._cslices]
         self._stage_out = [(e, self._cslices.get(e.bi)) for e in self._stage_blocks()]
-        self._stage_der = [(e.der, self._cslices[e.bi], e.idx) for e in self._cder]
+        self._stage_der = [(e.der, self._cslices[e.bi], e.get) for e in self._cder]
         # the common case (one plant, discrete inputs held over the step) skips the generic
         # per-stage bookkeeping; the arithmetic is the same, operation for operation
         self._rk4_single = (
@@ -287,8 +298,8 @@ class Simulator:
                 outs, upds = run_sched[k % hyper] if run_sched is not None else \
                     log.plan(self._pattern_at(k))
                 for cur in outs:
-                    out, bi, idx, o0, no, refs, _ = cur
-                    y = out(t, states[bi], [vals[i] for i in idx])
+                    out, bi, get, o0, no, refs, _ = cur
+                    y = out(t, states[bi], get(vals))
                     if no == 1:
                         vals[o0] = y
                     else:
@@ -298,8 +309,8 @@ class Simulator:
                         refs[c] = y
                         counts[bi] = c + 1
                 for cur in upds:
-                    upd, bi, idx, _ = cur
-                    states[bi] = upd(t, states[bi], [vals[i] for i in idx])
+                    upd, bi, get, _ = cur
+                    states[bi] = upd(t, states[bi], get(vals))
                 cur = None
                 k += 1
                 if stop_slot is not None and stop_pred(vals[stop_slot]):
@@ -393,13 +404,13 @@ class Simulator:
         """Continuous outputs and state derivatives at (t, X), discrete outputs held."""
         vals, states = self.vals, self.states
         for e, s in self._stage_out:
-            y = e.out(t, states[e.bi] if s is None else X[s], [vals[i] for i in e.idx])
+            y = e.out(t, states[e.bi] if s is None else X[s], e.get(vals))
             if e.no == 1:
                 vals[e.o0] = y
             else:
                 vals[e.o0:e.o0 + e.no] = y
-        for der, s, idx in self._stage_der:
-            out[s] = der(t, X[s], [vals[i] for i in idx])
+        for der, s, get in self._stage_der:
+            out[s] = der(t, X[s], get(vals))
 
     def _integrate(self, t: float, h: float) -> None:
         X = self.X
@@ -408,8 +419,8 @@ class Simulator:
             K, w, hh = self._K, self._w, self._hh
             vals = self.vals
             if self._rk4_single is not None:  # X is that block's whole state
-                der, idx = self._rk4_single
-                u = [vals[i] for i in idx]
+                der, get = self._rk4_single
+                u = get(vals)
                 K0, K1, K2, K3 = self._Krows
                 K0[:] = der(t, X, u)
                 xs = X + hh * K0  # fresh arrays: nothing handed to a block is changed later
@@ -420,8 +431,8 @@ class Simulator:
                 K3[:] = der(t + h, xs, u)
                 self._advance(X + w.dot(K))
                 return
-            for der, s, idx in self._stage_der:  # outputs at (t, X): from the output phase
-                K[0, s] = der(t, X[s], [vals[i] for i in idx])
+            for der, s, get in self._stage_der:  # outputs at (t, X): from the output phase
+                K[0, s] = der(t, X[s], get(vals))
             self._eval_cont(t + 0.5 * h, X + hh * K[0], K[1])
             self._eval_cont(t + 0.5 * h, X + hh * K[1], K[2])
             self._eval_cont(t + h, X + h * K[2], K[3])
@@ -496,8 +507,8 @@ class _Log:
         """The hot loop's view of a schedule pattern: plain tuples, no attribute lookups."""
         outs, upds = pattern
         return (
-            [(e.out, e.bi, e.idx, e.o0, e.no, self.refs.get(e.bi), e) for e in outs],
-            [(e.upd, e.bi, e.idx, e) for e in upds],
+            [(e.out, e.bi, e.get, e.o0, e.no, self.refs.get(e.bi), e) for e in outs],
+            [(e.upd, e.bi, e.get, e) for e in upds],
         )
 
     def _move(self) -> list[tuple[int, int, int]]:
