@@ -56,7 +56,12 @@ class JointSpeedLaw(Block):
             raise ParameterError(f"JointSpeedLaw: 'qdot_max' must be > 0, got {qdot_max!r}")
         self.qdot_max = q
         self._qmax = q.tolist()
+        self._uniform = float(q[0]) if (q == q[0]).all() else None
 
     def output(self, t: float, x: None, u: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-        s = max(abs(a) - b for a, b in zip(u[0].tolist(), self._qmax, strict=True))
+        v = u[0].tolist()
+        if self._uniform is not None:  # one limit for every joint (Section 7.3 v)
+            s = max(max(v), -min(v)) - self._uniform
+        else:
+            s = max(abs(a) - b for a, b in zip(v, self._qmax, strict=True))
         return (_ZERO if s >= 0 else _ONE), np.array([s])
