@@ -5,8 +5,9 @@ three methods, each with one job:
 
 ``output(t, x, u)``
     the block's outputs at time ``t`` from its state ``x`` and its inputs ``u`` (a sequence
-    of arrays in the order the inputs are declared; never mutate them). Returns one array when the block has one
-    output, else a tuple in declared order.
+    of arrays in the order the inputs are declared; never mutate them). Returns one array
+    when the block has one output, else a tuple in declared order. Never change an array
+    after returning it: outputs are held and logged by reference.
 ``update(t, x, u)``
     discrete blocks: the next discrete state (called after every block has produced its
     outputs at the tick, so ``u`` is what the block saw in ``output``).

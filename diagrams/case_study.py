@@ -65,7 +65,9 @@ def intervals(t: np.ndarray, flag: np.ndarray, dt: float) -> list[list[float]]:
         return []
     d = np.diff(np.concatenate([[0], flag.astype(np.int8), [0]]))
     starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1
-    return [[float(t[a]), float(t[b] + dt)] for a, b in zip(starts, ends, strict=True)]
+    # times are multiples of a period of at most 9 decimals: round away the float noise
+    return [[round(float(t[a]), 9), round(float(t[b] + dt), 9)]
+            for a, b in zip(starts, ends, strict=True)]
 
 
 def _first_time_below(t: np.ndarray, x: np.ndarray, level: float) -> float | None:

@@ -1,0 +1,371 @@
+"""The Section 7 case study's summary (summary.json) against the raw logged signals.
+
+The case study runs once per test session (`run_case_study` caches the default run). Every
+number the summary reports is recomputed here from the logged signals, with the robot's
+geometry recomputed by an independent NumPy standard-DH forward kinematics (RTB 7.1 puma560
+table), and each Section 7.4 claim's ``holds`` is checked against those recomputed numbers.
+The tests assert that our *measurement* is right, not that the paper's claims hold.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from diagrams.case_study import run_case_study
+
+# RTB 7.1 puma560, standard DH (DESIGN.md "PUMA-560 facts").
+DH_A = (0.0, 0.4318, 0.0203, 0.0, 0.0, 0.0)
+DH_D = (0.0, 0.0, 0.15005, 0.4318, 0.0, 0.0)
+DH_ALPHA = (math.pi / 2, 0.0, -math.pi / 2, math.pi / 2, -math.pi / 2, 0.0)
+TOL = 1e-3  # the summary's "fulfilled" band (FULFILLED_TOL)
+
+
+def dh_points(q5: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Link end-points (N, 3, 6), tracked point p (N, 3) and tool axis z6 (N, 3) for q (N, 5).
+
+    p1..p5 = DH origins o1..o5, p6 = wrist + 0.2 z6 (nozzle), p = wrist + 0.45 z6; q6 = 0.
+    """
+    q = np.column_stack([np.atleast_2d(q5), np.zeros(len(np.atleast_2d(q5)))])
+    n = len(q)
+    T = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()
+    origins = []
+    for k in range(6):
+        ct, st = np.cos(q[:, k]), np.sin(q[:, k])
+        ca, sa = math.cos(DH_ALPHA[k]), math.sin(DH_ALPHA[k])
+        A = np.zeros((n, 4, 4))
+        A[:, 0, 0], A[:, 0, 1], A[:, 0, 2], A[:, 0, 3] = ct, -st * ca, st * sa, DH_A[k] * ct
+        A[:, 1, 0], A[:, 1, 1], A[:, 1, 2], A[:, 1, 3] = st, ct * ca, -ct * sa, DH_A[k] * st
+        A[:, 2, 1], A[:, 2, 2], A[:, 2, 3], A[:, 3, 3] = sa, ca, DH_D[k], 1.0
+        T = T @ A
+        origins.append(T[:, :3, 3].copy())
+    z6 = T[:, :3, 2]
+    wrist = origins[4]
+    ends = np.stack(origins[:5] + [wrist + 0.2 * z6], axis=2)
+    return ends, wrist + 0.45 * z6, z6
+
+
+def dh_pdot(q5: np.ndarray, qd5: np.ndarray, h: float = 1e-6) -> np.ndarray:
+    """ṗ = J q̇ with J by central differences of `dh_points` (N, 3)."""
+    out = np.zeros((len(q5), 3))
+    for k in range(5):
+        dq = np.zeros(5)
+        dq[k] = h
+        out += (dh_points(q5 + dq)[1] - dh_points(q5 - dq)[1]) / (2 * h) * qd5[:, k:k + 1]
+    return out
+
+
+def runs(t: np.ndarray, flag: np.ndarray, dt: float) -> list[list[float]]:
+    """Maximal runs of ``flag`` as [t_first, t_last + dt]."""
+    idx = np.flatnonzero(flag)
+    if idx.size == 0:
+        return []
+    cut = np.flatnonzero(np.diff(idx) > 1)
+    starts = np.concatenate([[idx[0]], idx[cut + 1]])
+    ends = np.concatenate([idx[cut], [idx[-1]]])
+    return [[float(t[a]), float(t[b]) + dt] for a, b in zip(starts, ends, strict=True)]
+
+
+def same_intervals(got: list, want: list) -> None:
+    g, w = np.asarray(got, float).reshape(-1, 2), np.asarray(want, float).reshape(-1, 2)
+    assert g.shape == w.shape
+    np.testing.assert_allclose(g, w, rtol=0, atol=1e-9)
+
+
+@pytest.fixture(scope="module")
+def case():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the RRS u+ BoundWarning is part of what we measure
+        return run_case_study(progress=False)
+
+
+@pytest.fixture(scope="module")
+def raw(case):
+    """Quantities recomputed from the raw logs with the NumPy DH model."""
+    res, prm = case.results, case.model.params
+    t = res.time("robot.q")
+    q, qd = res["robot.q"][:, :5], res["robot.qd"][:, :5]
+    ends, p, z6 = dh_points(q)
+    p_star = res["pca.add.y"]
+    assert len(p_star) == len(t)
+    e = np.linalg.norm(p_star - p, axis=1)
+    below_cm, below_mm = np.flatnonzero(e < 0.01), np.flatnonzero(e < 0.001)
+    t1cm = float(t[below_cm[0]]) if below_cm.size else None
+    t1mm = float(t[below_mm[0]]) if below_mm.size else None
+    qn = (q - np.asarray(prm.q_mid)) / (np.asarray(prm.dq_max) / 2)
+    sig_rrs = np.column_stack([ends[:, 1, :] - prm.y_e, -(ends[:, 1, :] - prm.y_f),
+                               np.abs(qn) - 1, np.arccos(np.clip(z6[:, 0], -1, 1))
+                               - prm.beta_max])
+    return {
+        "t": t, "q": q, "qd": qd, "ends": ends, "p": p, "z6": z6, "p_star": p_star, "e": e,
+        "t1cm": t1cm, "t1mm": t1mm, "q_norm": qn, "sigma_rrs": sig_rrs,
+        "speed_ratio": np.linalg.norm(dh_pdot(q, qd), axis=1) / prm.pdot_max,
+        "after": t >= (t1mm if t1mm is not None else np.inf),
+        "before": t < (t1cm if t1cm is not None else np.inf),
+    }
+
+
+def test_dh_oracle_matches_the_casadi_task(case, raw):
+    """Our independent DH reproduces the derived signals (and DESIGN.md's p(q(0)))."""
+    s = case.signals
+    assert np.abs(raw["ends"] - s["endpoints"]).max() < 1e-12
+    assert np.abs(raw["p"] - s["p"]).max() < 1e-12
+    assert np.abs(np.arccos(raw["z6"][:, 0]) - s["beta"]).max() < 2e-6  # beta_eps smoothing
+    assert np.abs(raw["speed_ratio"] - s["speed_ratio"]).max() < 1e-6
+    assert np.allclose(raw["p"][0], [0.7318, -0.2501, 0.0766], atol=5e-4)
+
+
+# ----------------------------------------------------------------------------- summary.json
+@pytest.fixture(scope="module")
+def cli_out(case, tmp_path_factory):
+    """`smcosim run --out DIR` (reuses the cached run) and its summary.json."""
+    from diagrams.cli import main
+
+    out = tmp_path_factory.mktemp("run")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert main(["run", "--out", str(out), "--no-progress"]) == 0
+    return out, json.loads((out / "summary.json").read_text())
+
+
+def test_cli_writes_figures_results_and_summary(cli_out):
+    out, _ = cli_out
+    for n in range(5, 13):
+        png = out / f"fig{n:02d}.png"
+        assert png.stat().st_size > 20_000, png
+    assert (out / "results.npz").stat().st_size > 1_000_000
+
+
+def test_summary_structure(cli_out, case):
+    _, s = cli_out
+    names = case.model.rrs_constraints.names
+    for key in ("t_finish", "steps", "initial_error", "tracking_error_after", "pca", "rrs",
+                "rrs_simultaneous", "saa", "torque_peak", "torque_peak_after", "u_plus",
+                "claims"):
+        assert key in s, key
+    assert isinstance(s["t_finish"], float) and isinstance(s["steps"], int)
+    assert set(s["initial_error"]) >= {"t_below_1cm", "t_below_1mm",
+                                       "lambda_dot_max_before_1cm"}
+    assert set(s["tracking_error_after"]) >= {"max", "rms"}
+    assert set(s["pca"]) == {"a", "b", "c", "d"}
+    for v in s["pca"].values():
+        assert set(v) >= {"active_intervals", "max_violation_p_ref_star", "max_violation_p"}
+    assert set(s["rrs"]) == set(names) and len(names) == 18
+    for v in s["rrs"].values():
+        assert set(v) >= {"active_intervals", "max_violation"}
+    assert set(s["saa"]) >= {"max_workspace_speed_ratio_after", "max_joint_speed_after"}
+    assert len(s["torque_peak"]) == 6 and len(s["torque_peak_after"]) == 6
+    for k in ("pca", "rrs"):
+        assert set(s["u_plus"][k]) >= {"min_margin", "intervals_below"}
+    assert s["claims"] and all(set(c) >= {"claim", "holds", "numbers"} for c in s["claims"])
+    assert all(isinstance(c["holds"], bool) for c in s["claims"])
+    # The JSON round trip keeps the in-memory summary.
+    assert s["t_finish"] == case.summary["t_finish"]
+    assert [c["holds"] for c in s["claims"]] == [c["holds"] for c in case.summary["claims"]]
+
+
+# ----------------------------------------------------------------------------- the numbers
+def test_run_length_and_stop(case):
+    res, s = case.results, case.summary
+    lam = res["lam.lam"][:, 0]
+    assert s["steps"] == len(lam) == res.metadata["ticks"]
+    assert lam[-1] >= 2 * math.pi > lam[-2]
+    assert s["t_finish"] == pytest.approx(res.time("lam.lam")[-1], abs=1e-12)
+    assert s["finished"] is True
+
+
+def test_initial_error_and_tracking(case, raw):
+    s = case.summary
+    ie = s["initial_error"]
+    assert ie["e_p0"] == pytest.approx(raw["e"][0], abs=1e-12)
+    assert ie["t_below_1cm"] == pytest.approx(raw["t1cm"], abs=1e-12)
+    assert ie["t_below_1mm"] == pytest.approx(raw["t1mm"], abs=1e-12)
+    lam = case.results["saa.scale.y"][:, 0]
+    assert ie["lambda_dot_max_before_1cm"] == pytest.approx(lam[raw["before"]].max(), abs=1e-12)
+    e_after = raw["e"][raw["after"]]
+    assert s["tracking_error_after"]["max"] == pytest.approx(e_after.max(), abs=1e-12)
+    assert s["tracking_error_after"]["rms"] == pytest.approx(
+        np.sqrt(np.mean(e_after**2)), abs=1e-12)
+
+
+def test_pca_intervals_and_violations(case, raw):
+    res, prm = case.results, case.model.params
+    t, phi = res.time("pca.law.phi"), res["pca.law.phi"]
+    y, z = raw["p_star"][:, 1], raw["p_star"][:, 2]
+    star = [y - prm.y_a, prm.y_b - y, z - prm.z_c, prm.z_d - z]
+    py, pz = raw["p"][:, 1], raw["p"][:, 2]
+    at_p = [py - prm.y_a, prm.y_b - py, pz - prm.z_c, prm.z_d - pz]
+    for i, name in enumerate("abcd"):
+        rep = case.summary["pca"][name]
+        same_intervals(rep["active_intervals"], runs(t, phi[:, i] >= 0, prm.T_s))
+        assert rep["max_violation_p_ref_star"] == pytest.approx(max(star[i].max(), 0), abs=1e-12)
+        assert rep["max_violation_p"] == pytest.approx(max(at_p[i].max(), 0), abs=1e-12)
+
+
+def test_rrs_intervals_violations_and_pairs(case, raw):
+    res, prm = case.results, case.model.params
+    names = case.model.rrs_constraints.names
+    t, act = res.time("rrs.law.phi"), res["rrs.law.phi"] >= 0
+    for i, name in enumerate(names):
+        rep = case.summary["rrs"][name]
+        same_intervals(rep["active_intervals"], runs(t, act[:, i], prm.T_s))
+        assert rep["max_violation"] == pytest.approx(max(raw["sigma_rrs"][:, i].max(), 0),
+                                                     abs=2e-6)
+    pairs = {f"{names[i]}+{names[j]}": (act[:, i] & act[:, j]).sum() * prm.T_s
+             for i, j in itertools.combinations(range(len(names)), 2)
+             if (act[:, i] & act[:, j]).any()}
+    assert case.summary["rrs_simultaneous"] == pytest.approx(pairs, abs=1e-9)
+
+
+def test_saa_and_torque_numbers(case, raw):
+    s, res = case.summary, case.results
+    after, before = raw["after"], raw["before"]
+    assert s["saa"]["max_workspace_speed_ratio_after"] == pytest.approx(
+        raw["speed_ratio"][after].max(), abs=1e-6)
+    assert s["saa"]["max_joint_speed_after"] == pytest.approx(
+        np.abs(raw["qd"][after]).max(axis=0), abs=1e-12)
+    assert s["saa"]["max_workspace_speed_ratio_before_1cm"] == pytest.approx(
+        raw["speed_ratio"][before].max(), abs=1e-6)
+    tau = res["jc.tau"]
+    assert np.isfinite(tau).all()
+    assert s["torque_peak"] == pytest.approx(np.abs(tau).max(axis=0), abs=1e-12)
+    assert s["torque_peak_after"] == pytest.approx(np.abs(tau[after]).max(axis=0), abs=1e-12)
+
+
+@pytest.mark.parametrize("law,amp", [("pca", "u_SMp"), ("rrs", "u_SMb")])
+def test_u_plus_margins(case, law, amp):
+    """min_margin = amplitude − largest amplitude bound over active, transversal ticks; the
+    intervals below the bound cover exactly the ticks where the bound exceeds the amplitude."""
+    res, prm = case.results, case.model.params
+    a = float(getattr(prm, amp))
+    t = res.time(f"{law}.law.phi")
+    active = (res[f"{law}.law.phi"] >= 0).any(axis=1)
+    trans = res[f"{law}.law.transversal"][:, 0] > 0.5
+    bound = res[f"{law}.law.bound"][:, 0]
+    rec = active & trans
+    rep = case.summary["u_plus"][law]
+    assert rep["min_margin"] == pytest.approx(a - bound[rec].max(), abs=1e-9)
+    below = rec & (a - bound <= 0)
+    covered = np.zeros(len(t), dtype=bool)
+    for t0, t1, m in rep["intervals_below"]:
+        sel = (t >= t0 - 1e-9) & (t <= t1 + 1e-9)
+        assert below[sel & active].all()
+        assert m == pytest.approx((a - bound[sel & rec]).min(), abs=1e-9)
+        covered |= sel
+    assert not (below & ~covered).any()
+    names = case.model.rrs_constraints.names if law == "rrs" else ("a", "b", "c", "d")
+    phi = res[f"{law}.law.phi"]
+    for fail in rep["transversality_failures"]:
+        sel = (t >= fail["t0"] - 1e-9) & (t <= fail["t1"] + 1e-9) & active
+        assert not trans[sel].any()
+        act_names = {names[j] for j in np.flatnonzero((phi[sel] >= 0).any(axis=0))}
+        assert set(fail["names"]) <= act_names
+
+
+# ----------------------------------------------------------------------------- the claims
+def _claim_checks(case, raw):
+    """Independent recomputation per claim: {keyword: (holds, numbers to compare)}."""
+    res, prm = case.results, case.model.params
+    T = prm.T_s
+    names = case.model.rrs_constraints.names
+    phi_p, phi_r = res["pca.law.phi"], res["rrs.law.phi"]
+    act_p, act_r = phi_p >= 0, phi_r >= 0
+    checks = {}
+
+    active_p = [n for i, n in enumerate("abcd") if act_p[:, i].any()]
+    checks["all four workspace constraints"] = (len(active_p) == 4, {"active": active_p})
+
+    y, z = raw["p_star"][:, 1], raw["p_star"][:, 2]
+    viol = dict(zip("abcd", (max(v.max(), 0.0) for v in
+                             (y - prm.y_a, prm.y_b - y, z - prm.z_c, prm.z_d - z)), strict=True))
+    checks["keeps p*_ref within"] = (max(viol.values()) <= TOL,
+                                     {"max_violation_p_ref_star": viol})
+
+    f_pc = np.linalg.norm(res["pca.filt.y"], axis=1)
+    any_p = act_p.any(axis=1)
+    first = int(np.argmax(any_p))
+    checks["f_PC is non-zero"] = (bool(any_p.any() and (f_pc[any_p] > 0).all()
+                                       and (f_pc[:first] == 0).all()),
+                                  {"ticks_active": int(any_p.sum())})
+
+    act_names = [n for i, n in enumerate(names) if act_r[:, i].any()]
+    checks["four different RRS"] = (len(act_names) == 4,
+                                    {"active": act_names, "count": len(act_names)})
+    simul = any((act_r[:, i] & act_r[:, j]).any()
+                for i, j in itertools.combinations(range(len(names)), 2))
+    checks["simultaneously active"] = (simul, {})
+    checks["RRS constraints are fulfilled"] = (raw["sigma_rrs"].max() <= TOL, {})
+
+    lam_t = res.time("saa.scale.y")
+    lam = res["saa.scale.y"][:, 0]
+    moving = np.flatnonzero(lam > 1e-3)
+    t_start = float(lam_t[moving[0]])
+    e_start = float(np.interp(t_start, raw["t"], raw["e"]))
+    checks["lambda_dot is zero while"] = (lam[raw["before"]].max() < 1e-3, {
+        "lambda_dot_max_before_1cm": float(lam[raw["before"]].max()),
+        "t_below_1cm": raw["t1cm"], "t_lambda_dot_starts": t_start,
+        "error_when_lambda_dot_starts": e_start,
+        "kp_error_over_pdot_max": e_start * prm.K_p / prm.pdot_max})
+
+    # eqs (11)-(13) from the raw desired velocities, not the logged switching signals
+    qmax = np.broadcast_to(np.asarray(prm.qdot_max, float), (5,))
+    u_w = np.linalg.norm(res["kin.pd_dot"], axis=1) < prm.pdot_max
+    u_j = (np.abs(res["rrs.resolve.qd_d"]) < qmax).all(axis=1)
+    assert (u_w == (res["saa.law_w.u"][:, 0] > 0.5)).all()
+    assert (u_j == (res["saa.law_j.u"][:, 0] > 0.5)).all()
+    settle = round(5 / prm.alpha_SA / T)
+    c = np.concatenate([[0], np.cumsum(u_w & u_j)])
+    k = np.arange(len(lam))
+    window = c[k + 1] - c[np.maximum(k + 1 - settle, 0)]
+    settled = window >= settle
+    checks["desired motion rate is achieved"] = (
+        bool(settled.any() and (lam[settled] >= 0.99 * prm.lam_dot_d).all()),
+        {"ticks_unconstrained_settled": int(settled.sum())})
+
+    e_after = raw["e"][raw["after"]]
+    checks["initial position error is made zero"] = (raw["t1mm"] is not None, {
+        "t_below_1mm": raw["t1mm"], "max_error_after": float(e_after.max())})
+
+    ratio_after = float(raw["speed_ratio"][raw["after"]].max())
+    joints_after = np.abs(raw["qd"][raw["after"]]).max(axis=0)
+    lim = 1.0 + 10 * TOL
+    checks["within limits after the initial"] = (
+        ratio_after <= lim and bool((joints_after <= lim * qmax).all()),
+        {"max_workspace_speed_ratio_after": ratio_after,
+         "max_joint_speed_after": joints_after.tolist()})
+
+    ratio_before = float(raw["speed_ratio"][raw["before"]].max())
+    joints_before = np.abs(raw["qd"][raw["before"]]).max(axis=0)
+    checks["exceeded at the beginning"] = (
+        ratio_before > 1 or bool((joints_before > qmax).any()),
+        {"max_workspace_speed_ratio_before_1cm": ratio_before,
+         "max_joint_speed_before_1cm": joints_before.tolist()})
+
+    lam_end = res["lam.lam"][-1, 0]
+    checks["task completes"] = (lam_end >= 2 * math.pi,
+                                {"t_finish": float(res.time("lam.lam")[-1])})
+    return checks
+
+
+def test_every_claim_agrees_with_recomputed_numbers(case, raw):
+    checks = _claim_checks(case, raw)
+    seen = set()
+    for c in case.summary["claims"]:
+        keys = [k for k in checks if k in c["claim"]]
+        assert len(keys) == 1, f"no (unique) independent check for claim {c['claim']!r}"
+        holds, numbers = checks[keys[0]]
+        seen.add(keys[0])
+        assert c["holds"] == holds, c["claim"]
+        for name, val in numbers.items():
+            got = c["numbers"][name]
+            if isinstance(val, (int, float, list, dict)) and not isinstance(val, bool) and \
+                    not (isinstance(val, list) and val and isinstance(val[0], str)):
+                assert got == pytest.approx(val, rel=1e-9, abs=1e-6), (c["claim"], name)
+            else:
+                assert got == val, (c["claim"], name)
+    assert seen == set(checks), f"claims missing from the summary: {set(checks) - seen}"
