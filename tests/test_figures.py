@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from matplotlib.image import imread
+from numpy_puma import dh_points
 
 from diagrams import figures as F
 from diagrams.case_study import run_case_study
@@ -27,32 +28,6 @@ MD = DOCS / "case_study.md"
 KEYS = [f"fig{n:02d}" for n in range(5, 13)]
 
 # RTB 7.1 puma560, standard DH (DESIGN.md "PUMA-560 facts"), for an independent geometry.
-DH_A = (0.0, 0.4318, 0.0203, 0.0, 0.0, 0.0)
-DH_D = (0.0, 0.0, 0.15005, 0.4318, 0.0, 0.0)
-DH_ALPHA = (math.pi / 2, 0.0, -math.pi / 2, math.pi / 2, -math.pi / 2, 0.0)
-
-
-def dh_points(q5: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """End-points p1..p6 (N, 3, 6), tracked point p (N, 3), tool axis z6 (N, 3); q6 = 0."""
-    q5 = np.atleast_2d(q5)
-    q = np.column_stack([q5, np.zeros(len(q5))])
-    n = len(q)
-    T = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()
-    origins = []
-    for k in range(6):
-        ct, st = np.cos(q[:, k]), np.sin(q[:, k])
-        ca, sa = math.cos(DH_ALPHA[k]), math.sin(DH_ALPHA[k])
-        A = np.zeros((n, 4, 4))
-        A[:, 0, 0], A[:, 0, 1], A[:, 0, 2], A[:, 0, 3] = ct, -st * ca, st * sa, DH_A[k] * ct
-        A[:, 1, 0], A[:, 1, 1], A[:, 1, 2], A[:, 1, 3] = st, ct * ca, -ct * sa, DH_A[k] * st
-        A[:, 2, 1], A[:, 2, 2], A[:, 2, 3], A[:, 3, 3] = sa, ca, DH_D[k], 1.0
-        T = T @ A
-        origins.append(T[:, :3, 3].copy())
-    z6 = T[:, :3, 2]
-    wrist = origins[4]
-    return np.stack(origins[:5] + [wrist + 0.2 * z6], axis=2), wrist + 0.45 * z6, z6
-
-
 def flower(lam: np.ndarray) -> np.ndarray:
     """Eq (40)."""
     r = 0.255 * np.sin(4 * lam)

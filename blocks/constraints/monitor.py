@@ -231,7 +231,7 @@ class BoundMonitor:
         b = self.bound[self.transversal]
         return max(float(b.max()), 0.0) * (1.0 + margin) if b.size else 0.0
 
-    def report(self, warn: bool = True) -> dict[str, Any]:
+    def report(self, warn: bool = True, stacklevel: int = 2) -> dict[str, Any]:
         """Summarise the run; issue one `BoundWarning` if anything went wrong.
 
         Returns
@@ -268,7 +268,8 @@ class BoundMonitor:
                 )
                 more = f" and {len(fails) - 5} more" if len(fails) > 5 else ""
                 parts.append(f"transversality failed in {len(fails)} interval(s): {spans}{more}")
-            warnings.warn(f"{self.name}: " + "; ".join(parts), BoundWarning, stacklevel=2)
+            warnings.warn(f"{self.name}: " + "; ".join(parts), BoundWarning,
+                          stacklevel=stacklevel)
         return summary
 
     def __repr__(self) -> str:

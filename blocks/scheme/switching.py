@@ -37,4 +37,5 @@ def replay_bounds(
     for i in np.flatnonzero((phi >= 0).any(axis=1)):
         mon.record(float(t[i]), float(bound[i]), amplitude, tuple(arr[phi[i] >= 0]),
                    bool(trans[i]))
-    return mon.report()
+    # the warning points at the user's Simulator.run: report, replay, summarize, _summarize, run
+    return mon.report(stacklevel=6)
