@@ -108,8 +108,9 @@ class FMUInstance:
                     from fmpy.logging import addLoggerProxy
 
                     addLoggerProxy(byref(cb))  # formats the variadic message in C
-                except Exception:  # pragma: no cover - proxy shipped with fmpy
-                    pass
+                except Exception as exc:  # pragma: no cover - proxy shipped with fmpy
+                    warnings.warn(f"FMU log messages will be unformatted: fmpy's logger "
+                                  f"proxy failed ({exc})", RuntimeWarning, stacklevel=2)
                 self._callbacks = cb
                 cls = fmi2.FMU2Slave if kind == "cs" else fmi2.FMU2Model
                 self.fmu = cls(**args)
@@ -347,8 +348,9 @@ class FMUInstance:
         if f is not None and getattr(f, "dll", None) is not None:
             try:
                 f.freeLibrary()
-            except Exception:  # pragma: no cover
-                pass
+            except Exception as exc:  # pragma: no cover
+                warnings.warn(f"could not unload the FMU's shared library: {exc}",
+                              RuntimeWarning, stacklevel=2)
 
     def close(self) -> None:
         """Terminate (when healthy) and free the instance and its library; idempotent."""
