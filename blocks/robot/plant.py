@@ -136,15 +136,16 @@ class InverseDynamicsJointController(Block):
         self.kd = check_positive("InverseDynamicsJointController", "kd", kd)
         rne = chain.inverse_dynamics_function(friction=friction, motor_inertia=motor_inertia)
         self.native = native
-        self._rne = CompiledFunction(rne, jit=self.native)
-        self._q, self._qd, self._qdd = self._rne.args
-        self._tau = self._rne.res[0]
+        qd_d, q, qd = (ca.SX.sym(s, self.n) for s in ("qd_d", "q", "qd"))
+        law = ca.Function("joint_control", [qd_d, q, qd], [rne(q, qd, self.kd * (qd_d - qd))])
+        self._law = CompiledFunction(law, jit=self.native)  # the control law and RNE, one call
+        self._args = self._law.args
+        self._tau = self._law.res[0]
 
     def output(self, t: float, x: Any, u: list[np.ndarray]) -> np.ndarray:
-        qd_d, q, qd = u
-        self._q[...] = q
-        self._qd[...] = qd
-        np.subtract(qd_d, qd, out=self._qdd)
-        self._qdd *= self.kd
-        self._rne.trigger()
+        a = self._args
+        a[0][...] = u[0]
+        a[1][...] = u[1]
+        a[2][...] = u[2]
+        self._law.trigger()
         return self._tau.copy()

@@ -71,7 +71,7 @@ class PCASwitchingLaw(Block):
         p_star, p_star_dot = u[0], u[1]
         sigma, grad, phi, active, k = self.cset.evaluate(p_star, p_star_dot)
         phi = phi.copy()
-        if not active.any():
+        if max(phi.tolist()) < 0.0:  # nothing active (eq 20); cheaper than active.any()
             return self._u0, phi, self._zero, self._one
         action = normalised_action(k, self.amplitude)
         if not self.check_bound:
