@@ -89,3 +89,32 @@ def test_cli_run_writes_figures_results_and_summary(tmp_path, capsys):
     res = Results.load(tmp_path / "results.npz")
     np.testing.assert_array_equal(res["robot.q"], case.results["robot.q"])
     assert "lambda reached 2*pi" in capsys.readouterr().out
+
+
+def test_bound_monitor_from_results_gives_the_smallest_gain_with_a_margin():
+    from diagrams.case_study import run_case_study
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        case = run_case_study()
+    res = case.results
+    pca_law = case.model.diagram.blocks["pca"].blocks["law"]
+    mon = pca_law.bound_monitor(res)
+    active = (res["pca.law.phi"] >= 0).any(axis=1)
+    ok = active & (res["pca.law.transversal"][:, 0] > 0.5)
+    assert len(mon) == int(active.sum())
+    want = res["pca.law.bound"][ok, 0].max() * 1.2
+    assert mon.smallest_gain(margin=0.2) == pytest.approx(want, rel=1e-12)
+    # the same numbers as the run's own summary (10 % margin)
+    assert res.summary["pca.law"]["smallest_gain"] == pytest.approx(want / 1.2 * 1.1)
+    assert mon.min_margin() == pytest.approx(res.summary["pca.law"]["min_margin"])
+
+
+def test_bound_warning_points_at_the_callers_run():
+    from blocks.constraints.monitor import BoundWarning
+
+    m = build_fig1()
+    sim = Simulator(m.diagram, progress=False)
+    with pytest.warns(BoundWarning, match="rrs.law") as rec:
+        sim.run(1.5)  # the p4f/p5f transversality failure near t = 1.31 s
+    assert rec[0].filename == __file__

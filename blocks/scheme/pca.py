@@ -19,12 +19,12 @@ import numpy as np
 from ..constraints.bounds import PCBoundCheck
 from ..constraints.constraint import ConstraintSet
 from ..core import Block, Input, Output, ParameterError, check_positive
-from .switching import normalised_action, replay_bounds
+from .switching import BoundReporting, normalised_action
 
 __all__ = ["PCASwitchingLaw"]
 
 
-class PCASwitchingLaw(Block):
+class PCASwitchingLaw(BoundReporting, Block):
     """u_PC = -k ||u_SMp|| / ||k||, k = Σ_{φ_PC,i ≥ 0} ∇σ_PC,i(p*_ref) (eqs 20-21).
 
     Parameters
@@ -51,6 +51,7 @@ class PCASwitchingLaw(Block):
     phi = Output("N", feedthrough=True, doc="φ_PC,i (eq 17), active when >= 0", unit="m")
     bound = Output(1, feedthrough=True, doc="lower bound on ||u_SMp|| (0: none active)")
     transversal = Output(1, feedthrough=True, doc="1 if the transversality condition holds")
+    gain_name = "u_PC+"
 
     def __init__(self, constraints: ConstraintSet, amplitude: float, alpha: float, period: Any,
                  check_bound: bool = True) -> None:
@@ -80,8 +81,3 @@ class PCASwitchingLaw(Block):
         if not res.transversal:
             return action, phi, self._zero, self._zero
         return action, phi, np.array([res.amplitude_bound]), self._one
-
-    def summarize(self, logs: dict[str, tuple[np.ndarray, np.ndarray]]) -> dict[str, Any] | None:
-        """After a run: the u_PC+ bound check of the logged ticks (`BoundMonitor.report`)."""
-        return replay_bounds(f"{self.name} (u_PC+ amplitude)", self.cset.names, self.amplitude,
-                             float(self.period), logs)

@@ -17,7 +17,7 @@ from ..constraints.bounds import RRBoundCheck
 from ..constraints.constraint import ConstraintSet
 from ..core import Block, Input, Output, ParameterError, check_positive
 from ..robot.redundancy import NullSpaceBasis
-from .switching import normalised_action, replay_bounds
+from .switching import BoundReporting, normalised_action
 
 __all__ = ["NullSpace", "RRSSwitchingLaw", "RedundancyResolution"]
 
@@ -77,7 +77,7 @@ class NullSpace(Block):
         return B
 
 
-class RRSSwitchingLaw(Block):
+class RRSSwitchingLaw(BoundReporting, Block):
     """u_RR = -k ||u_SMb|| / ||k||, k = Bᵀ Σ_{φ_RR,i ≥ 0} ∇σ_RR,i(q) (eqs 28-29).
 
     Parameters
@@ -104,6 +104,7 @@ class RRSSwitchingLaw(Block):
     phi = Output("N", feedthrough=True, doc="φ_RR,i (eq 25), active when >= 0")
     bound = Output(1, feedthrough=True, doc="lower bound on ||u_SMb|| (0: none active)")
     transversal = Output(1, feedthrough=True, doc="1 if the transversality condition holds")
+    gain_name = "u_RR+"
 
     def __init__(self, constraints: ConstraintSet, amplitude: float, alpha: float, period: Any,
                  m: int = 3, check_bound: bool = True) -> None:
@@ -138,11 +139,6 @@ class RRSSwitchingLaw(Block):
         if not res.transversal:
             return action, phi, self._zero, self._zero
         return action, phi, np.array([res.amplitude_bound]), self._one
-
-    def summarize(self, logs: dict[str, tuple[np.ndarray, np.ndarray]]) -> dict[str, Any] | None:
-        """After a run: the u_RR+ bound check of the logged ticks (`BoundMonitor.report`)."""
-        return replay_bounds(f"{self.name} (u_RR+ amplitude)", self.cset.names, self.amplitude,
-                             float(self.period), logs)
 
 
 class RedundancyResolution(Block):

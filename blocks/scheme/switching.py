@@ -21,21 +21,44 @@ def normalised_action(k: np.ndarray, amplitude: float) -> np.ndarray:
     return k * (-amplitude / nk)
 
 
-def replay_bounds(
-    name: str, names: tuple[str, ...], amplitude: float, period: float,
-    logs: dict[str, tuple[np.ndarray, np.ndarray]],
-) -> dict[str, Any] | None:
-    """Feed the logged ``phi``, ``bound``, ``transversal`` of a switching law to a
-    `BoundMonitor` and return its report (one `BoundWarning` when the gain was too small)."""
-    if not {"phi", "bound", "transversal"} <= logs.keys():
-        return None
-    t, phi = logs["phi"]
-    bound = logs["bound"][1][:, 0]
-    trans = logs["transversal"][1][:, 0] > 0.5
-    mon = BoundMonitor(name, period=period, capacity=max(len(t), 1))
-    arr = np.array(names, dtype=object)
-    for i in np.flatnonzero((phi >= 0).any(axis=1)):
-        mon.record(float(t[i]), float(bound[i]), amplitude, tuple(arr[phi[i] >= 0]),
-                   bool(trans[i]))
-    # the warning points at the user's Simulator.run: report, replay, summarize, _summarize, run
-    return mon.report(stacklevel=6)
+class BoundReporting:
+    """Mixin of the PCA and RRS switching laws: their logged ``phi``, ``bound`` and
+    ``transversal`` outputs, replayed into a `BoundMonitor` after a run.
+
+    The law needs ``cset`` (its ConstraintSet), ``amplitude``, ``period``, ``name`` and a class
+    attribute ``gain_name`` ("u_PC+" or "u_RR+").
+    """
+
+    gain_name = "u+"
+
+    def _monitor(self, logs: dict[str, tuple[np.ndarray, np.ndarray]]) -> BoundMonitor:
+        t, phi = logs["phi"]
+        bound = logs["bound"][1][:, 0]
+        trans = logs["transversal"][1][:, 0] > 0.5
+        mon = BoundMonitor(f"{self.name} ({self.gain_name} amplitude)",
+                           period=float(self.period), capacity=max(len(t), 1))
+        arr = np.array(self.cset.names, dtype=object)
+        for i in np.flatnonzero((phi >= 0).any(axis=1)):
+            mon.record(float(t[i]), float(bound[i]), self.amplitude, tuple(arr[phi[i] >= 0]),
+                       bool(trans[i]))
+        return mon
+
+    def bound_monitor(self, results: Any) -> BoundMonitor:
+        """The `BoundMonitor` of a finished run, from its results (e.g. to ask
+        ``smallest_gain(margin=0.2)``, Section 6's guideline).
+
+        Parameters
+        ----------
+        results : diagrams.Results
+            Results of a run in which this block's outputs were logged.
+        """
+        return self._monitor({p: (results.time(f"{self.name}.{p}"), results[f"{self.name}.{p}"])
+                              for p in ("phi", "bound", "transversal")})
+
+    def summarize(self, logs: dict[str, tuple[np.ndarray, np.ndarray]]) -> dict[str, Any] | None:
+        """After a run: the bound check of the logged ticks (`BoundMonitor.report`): one
+        `BoundWarning` when the gain was below its bound or transversality failed."""
+        if not {"phi", "bound", "transversal"} <= logs.keys():
+            return None
+        # the warning points at the user's Simulator.run: report, summarize, _summarize, run
+        return self._monitor(logs).report(stacklevel=5)
