@@ -10,6 +10,7 @@ before anything is built.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
@@ -27,6 +28,7 @@ from blocks import (
     UnitDelay,
     ZeroOrderHold,
 )
+from blocks.constraints.constraint import ConstraintSet
 from blocks.constraints.section7 import pca_canvas, rrs_constraints
 from blocks.core import Block, as_period
 from blocks.robot.plant import InverseDynamicsJointController, RobotPlant
@@ -269,7 +271,12 @@ def redundancy_supervisor(p: Fig1Params, T: Any, task: SprayTask, cset: Any,
     return d
 
 
-def build_fig1(params: Fig1Params | None = None, plant: Block | str = "native") -> Fig1Model:
+def build_fig1(
+    params: Fig1Params | None = None,
+    plant: Block | str = "native",
+    pca_constraints: Callable[[Any], ConstraintSet] | None = None,
+    rrs_constraints_of: Callable[[SprayTask], ConstraintSet] | None = None,
+) -> Fig1Model:
     """Build the Fig. 1 diagram of the Section 7 case study.
 
     Parameters
@@ -280,6 +287,14 @@ def build_fig1(params: Fig1Params | None = None, plant: Block | str = "native") 
         The robot: the native CasADi `RobotPlant`, the project's PUMA-560 FMU (built on the
         fly if needed, see `fmus.build`), or any block with input ``tau`` (6) and outputs
         ``q``, ``qd`` (6).
+    pca_constraints : callable, optional
+        ``f(default) -> ConstraintSet`` on p (3): the workspace constraints of the PCA. It gets
+        the Section 7 canvas set (eqs 32-35) and may return it extended (e.g.
+        ``ConstraintSet(default.constraints + (sphere,), default.x)``) or replaced.
+    rrs_constraints_of : callable, optional
+        ``f(task, default) -> ConstraintSet`` on q (5): the C-space constraints of the RRS,
+        given the `SprayTask` (its symbolic ``q``, ``p``, ``endpoints``, ``beta``) and the
+        Section 7 set (eqs 36-39).
 
     Returns
     -------
@@ -296,6 +311,10 @@ def build_fig1(params: Fig1Params | None = None, plant: Block | str = "native") 
     rrs_set = rrs_constraints(task.q, task.endpoints, task.beta, y_e=p.y_e, y_f=p.y_f,
                               K_planes=p.K_RR_planes, q_mid=p.q_mid, dq_max=p.dq_max,
                               K_joints=p.K_RR_joints, beta_max=p.beta_max, K_or=p.K_RR_or)
+    if pca_constraints is not None:
+        pca_set = _constraint_set(pca_constraints(pca_set), 3, "pca_constraints")
+    if rrs_constraints_of is not None:
+        rrs_set = _constraint_set(rrs_constraints_of(task, rrs_set), 5, "rrs_constraints_of")
     path = PathGenerator(flower_path, T, lam_range=(0.0, p.lam_end))
     p_ref0 = path.v(0.0)
     q0 = np.concatenate([np.asarray(p.q0, float), [0.0]])
@@ -342,6 +361,13 @@ def build_fig1(params: Fig1Params | None = None, plant: Block | str = "native") 
     d.connect("q.y", "kin.q", "rrs.q")
     d.connect("qd.y", "rrs.q_dot")
     return Fig1Model(d, p, task, pca_set, rrs_set, path, p.lam_end)
+
+
+def _constraint_set(cs: Any, n: int, what: str) -> ConstraintSet:
+    if not isinstance(cs, ConstraintSet) or cs.n != n:
+        raise ParameterError(f"build_fig1: {what!r} must return a ConstraintSet on {n} "
+                             f"variables, got {cs!r}")
+    return cs
 
 
 def _plant(plant: Block | str, chain: Any, q0: np.ndarray) -> Block:
