@@ -164,10 +164,8 @@ class Simulator:
                     self._patterns.append(self._pattern(key))
                 phase[k] = keyed[key]
             self._phase = phase
-            self._sched = [self._patterns[p] for p in phase.tolist()]
         else:
             self._phase = None
-            self._sched = None
         self._cont_all = [e for e in entries if e.block.is_continuous]
         # logging
         if log == "all":
@@ -287,7 +285,10 @@ class Simulator:
         vals, states, counts = self.vals, self.states, log.counts
         cur: tuple | None = None
         hyper = self.hyper
-        run_sched = None if self._sched is None else [log.plan(p) for p in self._sched]
+        run_sched = None  # each distinct pattern planned once, then one reference per phase
+        if self._phase is not None:
+            planned = [log.plan(p) for p in self._patterns]
+            run_sched = [planned[i] for i in self._phase.tolist()]
         stop_reason = "t_end"
         k = 0
         t = 0.0
