@@ -395,7 +395,26 @@ class Simulator:
                         f"block {e.name!r} output {p.name!r} has shape {got}, declared {want}"
                     )
                 vals[e.o0 + j] = v
+            self._check_declared_feedthrough(e, ys)
         self._failing = None
+
+    def _check_declared_feedthrough(self, e: _Entry, ys: tuple[Any, ...]) -> None:
+        """An output declared state-only (feedthrough=False) must not change when the inputs
+        do: probe it once with shifted inputs. A wrong declaration would otherwise let readers
+        silently see a value computed before its inputs were (a one-tick lag)."""
+        state_only = [j for j, p in enumerate(e.block.outputs) if not p.feedthrough]
+        if not e.idx or not state_only:
+            return
+        shifted = tuple(np.asarray(self.vals[i], dtype=float) * 1.25 + 0.5 for i in e.idx)
+        y2 = e.out(0.0, self.states[e.bi], shifted)
+        y2s = (y2,) if e.no == 1 else tuple(y2)
+        for j in state_only:
+            if not np.array_equal(np.asarray(ys[j]), np.asarray(y2s[j])):
+                name = e.block.outputs[j].name
+                raise DiagramError(
+                    f"block {e.name!r}: output {name!r} changes with the block's inputs but "
+                    "is declared feedthrough=False; declare Output(..., feedthrough=True)"
+                )
 
     def _finalize(self) -> None:
         for e in self.entries:

@@ -247,3 +247,18 @@ def test_feedthrough_chain_ordered_by_dataflow_not_name():
     assert d.flatten().order == ["src", "zz", "yy", "bb", "aa", "fb"]
     res = Simulator(d).run(0.0)
     assert res["aa.y"][0, 0] == 5.0 and res["fb.y"][0, 0] == 5.0
+
+
+def test_output_misdeclared_as_state_only_is_refused_before_the_run():
+    from blocks import Constant, FunctionBlock, UnitDelay
+    from diagrams import DiagramError, Simulator
+
+    d = Diagram("lag")
+    d.add(src=Constant([1.0], period=0.001),
+          f=FunctionBlock(lambda t, u: 2 * u, inputs={"u": 1}, outputs={"y": 1},
+                          feedthrough=False, period=0.001),
+          sink=UnitDelay(0.001))
+    d.connect("src.y", "f.u")
+    d.connect("f.y", "sink.u")
+    with pytest.raises(DiagramError, match="'f': output 'y' changes with the block's inputs"):
+        Simulator(d).run(0.01)
