@@ -103,6 +103,43 @@ class Diagram:
             last = blk
         return last
 
+    def replace(self, name: str, block: Block | Diagram) -> Block | Diagram:
+        """Swap the block ``name`` for another with the same ports (names and shapes), keeping
+        every connection: e.g. the native robot for an FMU of it. Returns the old block.
+
+        Raises
+        ------
+        UnknownPortError
+            No block ``name``.
+        ShapeMismatchError
+            The new block lacks a port of the old one, or has it with another shape.
+        """
+        if name not in self.blocks:
+            raise UnknownPortError(f"{self.name}: no block {name!r}; blocks: {sorted(self.blocks)}")
+        old = self.blocks[name]
+        for kind in ("input", "output"):
+            for port in (old.inputs if kind == "input" else old.outputs):
+                self.blocks[name] = old
+                want = self._shape(f"{name}.{port.name}", kind)
+                self.blocks[name] = block
+                try:
+                    got = self._shape(f"{name}.{port.name}", kind)
+                except UnknownPortError:
+                    self.blocks[name] = old
+                    raise ShapeMismatchError(
+                        f"{self.name}: cannot replace {name!r}: the new block has no {kind} "
+                        f"{port.name!r}"
+                    ) from None
+                if got != want:
+                    self.blocks[name] = old
+                    raise ShapeMismatchError(
+                        f"{self.name}: cannot replace {name!r}: {kind} {port.name!r} has shape "
+                        f"{got}, the old block's has {want}"
+                    )
+        if isinstance(block, Block):
+            block.name = name
+        return old
+
     def connect(self, src: str, *dsts: str) -> None:
         """Wire output ``src`` ("block.port") to one or more inputs; shapes must agree."""
         if not dsts:

@@ -118,3 +118,22 @@ def test_bound_warning_points_at_the_callers_run():
     with pytest.warns(BoundWarning, match="rrs.law") as rec:
         sim.run(1.5)  # the p4f/p5f transversality failure near t = 1.31 s
     assert rec[0].filename == __file__
+
+
+def test_replace_the_robot_of_a_built_diagram_by_the_fmu():
+    from blocks.robot.plant import RobotPlant
+    from diagrams import ShapeMismatchError
+    from fmus.puma import puma_fmu_block
+
+    m = build_fig1()
+    q0 = np.concatenate([m.params.q0, [0.0]])
+    old = m.diagram.replace("robot", puma_fmu_block(q0=q0))
+    assert isinstance(old, RobotPlant)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        fmu = Simulator(m.diagram, progress=False).run(0.3)
+    native = _short_run("native")
+    n = len(fmu["robot.q"])
+    assert np.abs(fmu["robot.q"] - native["robot.q"][:n]).max() <= 1e-6
+    with pytest.raises(ShapeMismatchError, match="has no input 'tau'"):
+        m.diagram.replace("robot", m.diagram.blocks["kin"])
