@@ -331,7 +331,8 @@ def run_case_study(params: Fig1Params | None = None, plant: Any = "native",
     model = build_fig1(params, plant=plant)
     sim = Simulator(model.diagram, integrator=integrator, progress=progress)
     lam_end = model.lam_end
-    res = sim.run(t_max, until=("lam.lam", lambda v: v[0] >= lam_end))
+    res = sim.run(t_max, until=("lam.lam", lambda v: v[0] >= lam_end),
+                  progress_of=("lam.lam", lambda v: v[0] / lam_end))
     res.metadata["params"] = model.params.to_dict()
     res.metadata["plant"] = plant if isinstance(plant, str) else type(plant).__name__
     t, signals = derive_signals(model, res)

@@ -26,18 +26,20 @@ class Progress:
         self._t0 = time.perf_counter()
         self._shown = False
 
-    def update(self, t: float) -> None:
-        """Redraw (at most 10 times per wall second)."""
+    def update(self, t: float, fraction: float | None = None) -> None:
+        """Redraw (at most 10 times per wall second); ``fraction`` overrides t / total."""
         if not self.enabled:
             return
         now = time.perf_counter()
         if now - self._last < 0.1:
             return
         self._last = now
-        frac = min(t / self.total, 1.0) if self.total > 0 else 1.0
+        if fraction is None:
+            fraction = t / self.total if self.total > 0 else 1.0
+        frac = min(max(fraction, 0.0), 1.0)
         n = int(30 * frac)
         sys.stderr.write(
-            f"\r[{'#' * n}{'.' * (30 - n)}] t={t:8.3f}/{self.total:.3f} s "
+            f"\r[{'#' * n}{'.' * (30 - n)}] {100 * frac:5.1f}%  t={t:8.3f} s "
             f"({now - self._t0:6.1f} s wall)"
         )
         sys.stderr.flush()

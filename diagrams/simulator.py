@@ -249,6 +249,7 @@ class Simulator:
         self,
         t_end: float,
         until: tuple[str, Callable[[np.ndarray], bool]] | None = None,
+        progress_of: tuple[str, Callable[[np.ndarray], float]] | None = None,
     ) -> Results:
         """Run from t = 0 (every state reset) until ``t_end`` or until ``until`` holds.
 
@@ -258,6 +259,9 @@ class Simulator:
             Final time, s (the last tick is the last multiple of the base tick <= t_end).
         until : (str, callable), optional
             ``("block.port", pred)``: stop after the first tick where ``pred(value)`` is True.
+        progress_of : (str, callable), optional
+            ``("block.port", fraction)``: what the progress bar shows (default: t / t_end),
+            e.g. ``("lam.lam", lambda v: v[0] / (2 * pi))`` for a run stopped by ``until``.
 
         Returns
         -------
@@ -274,6 +278,12 @@ class Simulator:
             if sname not in self._slot_names:
                 raise DiagramError(f"until: no output {sname!r}; outputs: {self._slot_names}")
             stop_slot = self._slot_names.index(sname)
+        prog_slot = prog_fn = None
+        if progress_of is not None:
+            pname, prog_fn = progress_of
+            if pname not in self._slot_names:
+                raise DiagramError(f"progress_of: no output {pname!r}")
+            prog_slot = self._slot_names.index(pname)
         self.reset()
         base = self.base
         k_end = int(Fraction(t_end).limit_denominator(10**12) / base)
@@ -327,7 +337,7 @@ class Simulator:
                         raise
                 if not k % _CHECK_EVERY:
                     log.check_finite()
-                    bar.update(k * h)
+                    bar.update(k * h, None if prog_slot is None else prog_fn(vals[prog_slot]))
             log.check_finite()
         except DiagramError:
             self._finalize()
