@@ -196,8 +196,8 @@ def summarize_case(model: Fig1Model, res: Results, t: np.ndarray,
         both = act_r[:, i] & act_r[:, j]
         if both.any():
             simultaneous[f"{names[i]}+{names[j]}"] = float(both.sum() * float(p.T_s))
+    rrs["simultaneous"] = simultaneous  # pair "n1+n2" -> seconds active together
     out["rrs"] = rrs
-    out["rrs_simultaneous"] = simultaneous
     # SAA (Fig. 11, 12)
     out["saa"] = {
         "max_workspace_speed_ratio_after": float(s["speed_ratio"][after].max())
@@ -253,12 +253,12 @@ def _claims(out: dict[str, Any], p: Fig1Params, res: Results, s: dict[str, np.nd
           "activation)", bool(act.any() and (f_pc[act] > 0).all() and (f_pc[:first] == 0).all()),
           ticks_active=int(act.sum()), min_norm_f_pc_when_active=float(f_pc[act].min())
           if act.any() else None)
-    rrs = out["rrs"]
+    rrs = {k: v for k, v in out["rrs"].items() if k != "simultaneous"}
     act_names = [k for k, v in rrs.items() if v["active_intervals"]]
     claim("9", "four different RRS constraints become active at least once",
           len(act_names) == 4, active=act_names, count=len(act_names))
     claim("9", "some RRS constraints are simultaneously active on some phases",
-          bool(out["rrs_simultaneous"]), pairs=out["rrs_simultaneous"])
+          bool(out["rrs"]["simultaneous"]), pairs=out["rrs"]["simultaneous"])
     rv = {k: v["max_violation"] for k, v in rrs.items()}
     claim("10", f"the RRS constraints are fulfilled (violations <= {FULFILLED_TOL})",
           max(rv.values()) <= FULFILLED_TOL, max_violation={k: v for k, v in rv.items() if v > 0})

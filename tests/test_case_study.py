@@ -109,7 +109,7 @@ def test_summary_structure(cli_out, case):
     _, s = cli_out
     names = case.model.rrs_constraints.names
     for key in ("t_finish", "steps", "initial_error", "tracking_error_after", "pca", "rrs",
-                "rrs_simultaneous", "saa", "torque_peak", "torque_peak_after", "u_plus",
+                "saa", "torque_peak", "torque_peak_after", "u_plus",
                 "claims"):
         assert key in s, key
     assert isinstance(s["t_finish"], float) and isinstance(s["steps"], int)
@@ -119,8 +119,8 @@ def test_summary_structure(cli_out, case):
     assert set(s["pca"]) == {"a", "b", "c", "d"}
     for v in s["pca"].values():
         assert set(v) >= {"active_intervals", "max_violation_p_ref_star", "max_violation_p"}
-    assert set(s["rrs"]) == set(names) and len(names) == 18
-    for v in s["rrs"].values():
+    assert set(s["rrs"]) == set(names) | {"simultaneous"} and len(names) == 18
+    for v in (v for k, v in s["rrs"].items() if k != "simultaneous"):
         assert set(v) >= {"active_intervals", "max_violation"}
     assert set(s["saa"]) >= {"max_workspace_speed_ratio_after", "max_joint_speed_after"}
     assert len(s["torque_peak"]) == 6 and len(s["torque_peak_after"]) == 6
@@ -183,7 +183,7 @@ def test_rrs_intervals_violations_and_pairs(case, raw):
     pairs = {f"{names[i]}+{names[j]}": (act[:, i] & act[:, j]).sum() * prm.T_s
              for i, j in itertools.combinations(range(len(names)), 2)
              if (act[:, i] & act[:, j]).any()}
-    assert case.summary["rrs_simultaneous"] == pytest.approx(pairs, abs=1e-9)
+    assert case.summary["rrs"]["simultaneous"] == pytest.approx(pairs, abs=1e-9)
 
 
 def test_saa_and_torque_numbers(case, raw):
