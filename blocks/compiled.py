@@ -29,7 +29,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-__all__ = ["CompiledFunction", "jit_compile"]
+__all__ = ["CompiledFunction", "cache_dir", "jit_compile"]
 
 #: Functions with at least this many SX instructions are compiled to machine code.
 JIT_MIN_INSTRUCTIONS = 300
@@ -37,10 +37,21 @@ _jit_memo: dict[str, ca.Function] = {}
 _jit_broken: list[str] = []
 
 
-def _cache_dir() -> Path:
+def cache_dir() -> Path:
+    """``$SMCOSIM_CACHE`` or ``~/.cache/smcosim``; a per-user temp folder if not writable."""
     d = Path(os.environ.get("SMCOSIM_CACHE", Path.home() / ".cache" / "smcosim"))
-    d.mkdir(parents=True, exist_ok=True)
-    return d
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+        problem = None if os.access(d, os.W_OK) else "not writable"
+    except OSError as exc:
+        problem = str(exc)
+    if problem is None:
+        return d
+    fallback = Path(tempfile.gettempdir()) / f"smcosim-{os.getuid()}"
+    warnings.warn(f"cache folder {d}: {problem}; compiled functions go to {fallback}",
+                  RuntimeWarning, stacklevel=3)
+    fallback.mkdir(parents=True, exist_ok=True)
+    return fallback
 
 
 def jit_compile(fn: ca.Function) -> ca.Function:
@@ -62,7 +73,7 @@ def jit_compile(fn: ca.Function) -> ca.Function:
     if key in _jit_memo:
         return _jit_memo[key]
     name = f"smc_{key}"
-    so = _cache_dir() / f"{name}.so"
+    so = cache_dir() / f"{name}.so"
     if not so.exists():
         cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
         try:

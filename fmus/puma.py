@@ -16,6 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from blocks.compiled import cache_dir
+
 from .block import FMUBlock
 from .build import build_puma_fmu
 
@@ -26,8 +28,7 @@ def cached_puma_fmu(friction: bool = True, motor_inertia: bool = True) -> Path:
     """Path of the PUMA-560 FMU for these options, building it if it is not cached."""
     src = (Path(__file__).parent / "c" / "smc_fmi2_plant.c").read_bytes()
     key = hashlib.sha256(src + repr((friction, motor_inertia)).encode()).hexdigest()[:12]
-    folder = Path(os.environ.get("SMCOSIM_CACHE", Path.home() / ".cache" / "smcosim"))
-    folder.mkdir(parents=True, exist_ok=True)
+    folder = cache_dir()
     path = folder / f"puma560_{key}.fmu"
     if not path.exists():
         part = folder / f"puma560_{key}.{os.getpid()}.fmu"
