@@ -78,7 +78,8 @@ class Diagram:
         self._out_exports: dict[str, str] = {}
 
     # -- building ---------------------------------------------------------------------------
-    def add(self, block: Block | Diagram | None = None, name: str | None = None, **named: Block | Diagram) -> Block | Diagram | None:
+    def add(self, block: Block | Diagram | None = None, name: str | None = None,
+            **named: Block | Diagram) -> Block | Diagram | None:
         """Add blocks: ``d.add(blk, "name")`` or ``d.add(a=blk1, b=blk2)``.
 
         Returns the block (or the last one) so that ``g = d.add(Gain(2), "g")`` reads well.

@@ -147,7 +147,8 @@ class NullSpaceBasis:
         """Forget the previous basis: the next call returns the SVD basis."""
         self.previous = None
 
-    def _check_sigma(self, J: np.ndarray, lam_lb: float, q: Sequence[float] | np.ndarray | None) -> float | None:
+    def _check_sigma(self, J: np.ndarray, lam_lb: float,
+                     q: Sequence[float] | np.ndarray | None) -> float | None:
         if lam_lb >= self.sigma_min**2:  # also False for NaN: then the exact check runs
             return None
         smin = float(np.linalg.svd(J, compute_uv=False)[-1])
