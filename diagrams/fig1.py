@@ -76,6 +76,8 @@ class Fig1Params:
     alpha_PC, u_SMp : PCA filter cutoff and switching amplitude (vi).
     alpha_RR, u_SMb : RRS filter cutoff and switching amplitude (vii).
     wrist_to_nozzle, standoff : tool geometry (ix): 0.056 flange + 0.144 tool; d_S.
+    p5_offset : where p_5 of eqs (36)-(37) sits on the tool axis from the wrist centre
+        (0: the DH origin o5 = o4, DESIGN.md; footnote 7 suggests a point towards p_6).
     y_a, y_b, z_c, z_d : canvas planes (x).
     y_e, y_f, beta_max : side planes and tool angle limit (xi).
     q_mid, dq_max : joint limits (xii).
@@ -105,6 +107,7 @@ class Fig1Params:
     u_SMb: float = 5.0
     wrist_to_nozzle: float = 0.2
     standoff: float = 0.25
+    p5_offset: float = 0.0
     y_a: float = 0.07
     y_b: float = -0.37
     z_c: float = 0.177
@@ -128,7 +131,7 @@ class Fig1Params:
         for f in fields(self):
             v = getattr(self, f.name)
             if f.name in ("joint_controller_period", "b_c", "friction", "motor_inertia",
-                          "check_bounds", "y_a", "y_b", "z_c", "z_d", "y_e", "y_f"):
+                          "check_bounds", "y_a", "y_b", "z_c", "z_d", "y_e", "y_f", "p5_offset"):
                 continue
             if isinstance(v, (int, float)) and not isinstance(v, bool):
                 if not (math.isfinite(v) and v > 0):
@@ -305,8 +308,11 @@ def build_fig1(
     p = (params or Fig1Params()).validate()
     T, TR = p.T_s, p.T_R
     chain = puma560(friction=p.friction, motor_inertia=p.motor_inertia)
-    task = SprayTask(chain, tool_to_point=p.wrist_to_nozzle + p.standoff,
-                     wrist_to_nozzle=p.wrist_to_nozzle)
+    try:
+        task = SprayTask(chain, tool_to_point=p.wrist_to_nozzle + p.standoff,
+                         wrist_to_nozzle=p.wrist_to_nozzle, p5_offset=p.p5_offset)
+    except ValueError as exc:
+        raise ParameterError(f"Fig1Params: {exc}") from exc
     pca_set = pca_canvas(y_a=p.y_a, y_b=p.y_b, z_c=p.z_c, z_d=p.z_d, K_PC=p.K_PC)
     rrs_set = rrs_constraints(task.q, task.endpoints, task.beta, y_e=p.y_e, y_f=p.y_f,
                               K_planes=p.K_RR_planes, q_mid=p.q_mid, dq_max=p.dq_max,

@@ -137,3 +137,17 @@ def test_replace_the_robot_of_a_built_diagram_by_the_fmu():
     assert np.abs(fmu["robot.q"] - native["robot.q"][:n]).max() <= 1e-6
     with pytest.raises(ShapeMismatchError, match="has no input 'tau'"):
         m.diagram.replace("robot", m.diagram.blocks["kin"])
+
+
+def test_p5_offset_moves_p5_along_the_tool_axis_and_is_validated():
+    import casadi as ca
+
+    m = build_fig1(Fig1Params(p5_offset=0.056))
+    task = m.task
+    f = ca.Function("f", [task.q], [task.endpoints, task.tool_axis])
+    q = np.array(m.params.q0)
+    ends, z6 = (np.array(v) for v in f(q))
+    np.testing.assert_allclose(ends[:, 4], ends[:, 3] + 0.056 * z6[:, 0], atol=1e-15)
+    np.testing.assert_allclose(ends[:, 5], ends[:, 3] + 0.2 * z6[:, 0], atol=1e-15)
+    with pytest.raises(ParameterError, match="'p5_offset' must be in"):
+        build_fig1(Fig1Params(p5_offset=0.3))

@@ -59,6 +59,10 @@ class SprayTask:
         Smoothing of the tool angle at beta = 0 (see `beta`), rad.
     native : bool or None
         Build the `compiled` bundle from C-compiled copies (see `compile`).
+    p5_offset : float
+        Where the link end-point p_5 sits on the tool axis, m from the wrist centre. 0 (the
+        default) is the DH origin o5 = o4; footnote 7 of the paper suggests a p_5 between p_4
+        and p_6, e.g. the flange at 0.056 m (docs/choices.md measures the difference).
 
     Attributes
     ----------
@@ -96,6 +100,7 @@ class SprayTask:
         q6: float = 0.0,
         beta_eps: float = 1e-6,
         native: bool | None = None,
+        p5_offset: float = 0.0,
     ) -> None:
         if chain.n != 6:
             raise ValueError(f"SprayTask: chain {chain.name!r} has {chain.n} joints, needs 6")
@@ -109,6 +114,11 @@ class SprayTask:
         self.wrist_to_nozzle = float(wrist_to_nozzle)
         self.q6 = float(q6)
         self.beta_eps = float(beta_eps)
+        self.p5_offset = float(p5_offset)
+        if not 0.0 <= self.p5_offset <= self.wrist_to_nozzle:
+            raise ValueError(f"SprayTask: parameter 'p5_offset' must be in "
+                             f"[0, {self.wrist_to_nozzle}] (between wrist and nozzle), "
+                             f"got {p5_offset!r}")
 
         self.q = ca.SX.sym("q", self.n)
         frames = chain.frames(ca.vertcat(self.q, self.q6))
@@ -118,7 +128,8 @@ class SprayTask:
         self.p = wrist + self.tool_to_point * self.tool_axis
         self.J = ca.jacobian(self.p, self.q)
         nozzle = wrist + self.wrist_to_nozzle * self.tool_axis
-        self.endpoints = ca.horzcat(*origins[:5], nozzle)
+        p5 = wrist + self.p5_offset * self.tool_axis  # o5 (= o4) unless p5_offset > 0
+        self.endpoints = ca.horzcat(*origins[:4], p5, nozzle)
         z = self.tool_axis
         eps = self.beta_eps
         self.beta = ca.atan2(ca.sqrt(z[1] ** 2 + z[2] ** 2 + eps**2) - eps, z[0])
