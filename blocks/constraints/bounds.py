@@ -431,11 +431,11 @@ class PCBoundCheck(_SetCheck):
         """The bound for the constraints active at (p*_ref, ṗ*_ref); see `pc_bound`."""
         f = self._f
         args = f.args
-        args[0][:] = p_star
-        args[1][:] = p_star_dot
-        args[2][:] = p_ref
-        args[3][:] = p_ref_dot
-        args[4][:] = p_ref_ddot
+        args[0][...] = p_star
+        args[1][...] = p_star_dot
+        args[2][...] = p_ref
+        args[3][...] = p_ref_dot
+        args[4][...] = p_ref_ddot
         f.trigger()
         D, _, act = f.res
         gram = self._gram
@@ -491,11 +491,11 @@ class RRBoundCheck(_SetCheck):
         """The bound for the constraints active at (q, q̇); see `rr_bound`."""
         f = self._f
         args = f.args
-        args[0][:] = q
-        args[1][:] = q_dot
-        self._B[:] = B
-        args[3][:] = jpinv_pd_dot
-        args[4][:] = 0.0 if b_c is None else b_c
+        args[0][...] = q
+        args[1][...] = q_dot
+        self._B[...] = B
+        args[3][...] = jpinv_pd_dot
+        args[4][...] = 0.0 if b_c is None else b_c
         f.trigger()
         F, _, act = f.res
         gram = self._gram

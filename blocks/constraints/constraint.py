@@ -310,8 +310,8 @@ class ConstraintSet:
             pseudo-code; k = Σ_active ∇σ_i. Buffers are overwritten by the next call.
         """
         f = self._eval
-        f.args[0][:] = x
-        f.args[1][:] = xdot
+        f.args[0][...] = x
+        f.args[1][...] = xdot
         f.trigger()
         res = f.res
         act = self._bool
