@@ -18,6 +18,7 @@ import pytest
 from matplotlib.image import imread
 from numpy_puma import dh_points
 
+from diagrams import doc_tables as T
 from diagrams import figures as F
 from diagrams.case_study import run_case_study
 
@@ -348,12 +349,12 @@ _NUM = re.compile(r"-?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
 def test_md_tables_match_the_run(case, examples):
     """Every generated table of the page equals what a fresh run measures (numbers to 2%)."""
     md = MD.read_text(encoding="utf-8")
-    shown = {m.group(2): m.group(3).strip() for m in F.GENERATED_BLOCK.finditer(md)}
-    fresh = F.generated_tables(case, {k: v[0] for k, v in examples.items()})
+    shown = {m.group(2): m.group(3).strip() for m in T.GENERATED_BLOCK.finditer(md)}
+    fresh = T.generated_tables(case, {k: v[0] for k, v in examples.items()})
     assert set(shown) == set(fresh)
     for key, table in fresh.items():
         got, want = shown[key].splitlines(), table.splitlines()
-        assert len(got) == len(want), f"{key}: rows changed; run python -m diagrams.figures"
+        assert len(got) == len(want), f"{key}: rows changed; run python -m diagrams.doc_tables"
         for g, w in zip(got, want, strict=True):
             assert _NUM.sub("#", g) == _NUM.sub("#", w), f"{key}: {g!r} != {w!r}"
             for a, b in zip(_NUM.findall(g), _NUM.findall(w), strict=True):
@@ -362,7 +363,7 @@ def test_md_tables_match_the_run(case, examples):
 
 
 def test_markdown_table_format():
-    table = F.markdown_table({"a |x| [m]": [1.23456, None], "ok": True, "n": 3})
+    table = T.markdown_table({"a |x| [m]": [1.23456, None], "ok": True, "n": 3})
     assert table.splitlines() == ["| quantity | measured |", "| --- | --- |",
                                   r"| a \|x\| [m] | [1.235, n/a] |", "| ok | yes |",
                                   "| n | 3 |"]
