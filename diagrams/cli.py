@@ -45,14 +45,13 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _build_fmu(args: argparse.Namespace) -> int:
-    from fmus.build import main_build_fmu
-
-    return int(main_build_fmu(args.rest) or 0)
-
-
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``smcosim`` console script."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["build-fmu"]:  # its options are fmus.build's own: hand them over whole
+        from fmus.build import main_build_fmu
+
+        return int(main_build_fmu(argv[1:]) or 0)
     parser = argparse.ArgumentParser(prog="smcosim", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="cmd", required=True)
     run = sub.add_parser("run", help="run the Section 7 case study and write Figs 5-12")
@@ -63,10 +62,8 @@ def main(argv: list[str] | None = None) -> int:
     run.add_argument("--no-progress", dest="progress", action="store_false",
                      help="no progress bar")
     run.set_defaults(func=_run)
-    fmu = sub.add_parser("build-fmu", add_help=False,
-                         help="build the PUMA-560 plant FMU (--out FILE; --help for options)")
-    fmu.add_argument("rest", nargs=argparse.REMAINDER)
-    fmu.set_defaults(func=_build_fmu)
+    sub.add_parser("build-fmu", add_help=False,
+                   help="build the PUMA-560 plant FMU (--out FILE; --help for options)")
     args = parser.parse_args(argv)
     return args.func(args)
 

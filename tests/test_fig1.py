@@ -151,3 +151,14 @@ def test_p5_offset_moves_p5_along_the_tool_axis_and_is_validated():
     np.testing.assert_allclose(ends[:, 5], ends[:, 3] + 0.2 * z6[:, 0], atol=1e-15)
     with pytest.raises(ParameterError, match="'p5_offset' must be in"):
         build_fig1(Fig1Params(p5_offset=0.3))
+
+
+def test_cli_build_fmu_passes_its_options_through(tmp_path, capsys):
+    from fmpy.validation import validate_fmu
+
+    from diagrams.cli import main
+
+    out = tmp_path / "puma.fmu"
+    assert main(["build-fmu", "--out", str(out), "--substeps", "2"]) == 0
+    assert validate_fmu(str(out)) == []
+    assert str(out) in capsys.readouterr().out
