@@ -3,9 +3,10 @@
 Prints the whole-run wall time (median of several runs), the ticks, the per-tick cost and the
 cost of each block per firing (measured in a separate, instrumented run: each block's
 ``output``/``update``/``derivative`` wrapped with a timer, whose own overhead of ~0.2 µs per
-call is included). With ``--json``: one JSON object with ``wall_s``, ``ticks``,
-``per_tick_us`` and ``per_block_us`` (block name -> µs per firing, output + update, and for
-continuous blocks the integration-stage calls as well).
+call is included). With ``--json``: one JSON object with ``wall_s`` (median), ``wall_best_s``,
+``ticks``, ``per_tick_us`` and ``per_block_us`` (block name -> µs per firing, output + update,
+and for continuous blocks the integration-stage calls as well). On a shared machine the best
+run is the steadier figure.
 
     python bench/case_study.py [--runs 3] [--json]
 """
@@ -28,7 +29,7 @@ def _until(model):
     return ("lam.lam", lambda v: v[0] >= end)
 
 
-def timed_runs(runs: int) -> tuple[float, int]:
+def timed_runs(runs: int) -> tuple[float, float, int]:
     model = build_fig1()
     sim = Simulator(model.diagram, progress=False)
     walls = []
@@ -38,7 +39,7 @@ def timed_runs(runs: int) -> tuple[float, int]:
         res = sim.run(60.0, until=_until(model))
         walls.append(time.perf_counter() - t0)
         ticks = res.metadata["ticks"]
-    return statistics.median(walls), ticks
+    return statistics.median(walls), min(walls), ticks
 
 
 def per_block() -> dict[str, float]:
@@ -76,14 +77,15 @@ def main() -> None:
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     warnings.simplefilter("ignore")  # the run's BoundWarning is a result, not a bench concern
-    wall, ticks = timed_runs(args.runs)
+    wall, best, ticks = timed_runs(args.runs)
     blocks = per_block()
-    out = {"wall_s": wall, "ticks": ticks, "per_tick_us": wall / ticks * 1e6,
-           "per_block_us": blocks}
+    out = {"wall_s": wall, "wall_best_s": best, "ticks": ticks,
+           "per_tick_us": wall / ticks * 1e6, "per_block_us": blocks}
     if args.json:
         print(json.dumps(out))
         return
-    print(f"case study: {ticks} ticks of 0.5 ms, wall {wall:.3f} s (median of {args.runs}), "
+    print(f"case study: {ticks} ticks of 0.5 ms, wall {wall:.3f} s (median of {args.runs}; "
+          f"best {best:.3f} s), "
           f"{wall / ticks * 1e6:.1f} µs per tick, {ticks * 0.0005 / wall:.1f}x real time")
     print("per block, µs per firing (instrumented run):")
     for k, v in blocks.items():
