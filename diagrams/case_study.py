@@ -259,6 +259,14 @@ def _claims(out: dict[str, Any], p: Fig1Params, res: Results, s: dict[str, np.nd
           len(act_names) == 4, active=act_names, count=len(act_names))
     claim("9", "some RRS constraints are simultaneously active on some phases",
           bool(out["rrs"]["simultaneous"]), pairs=out["rrs"]["simultaneous"])
+    f_rr = np.linalg.norm(res["rrs.filt.y"], axis=1)
+    act_any = (res["rrs.law.phi"] >= 0).any(axis=1)
+    first_r = int(np.argmax(act_any)) if act_any.any() else len(act_any)
+    claim("9", "f_RR is non-zero whenever an RRS constraint is active (and zero before any "
+          "activation)",
+          bool(act_any.any() and (f_rr[act_any] > 0).all() and (f_rr[:first_r] == 0).all()),
+          ticks_active=int(act_any.sum()),
+          min_norm_f_rr_when_active=float(f_rr[act_any].min()) if act_any.any() else None)
     rv = {k: v["max_violation"] for k, v in rrs.items()}
     claim("10", f"the RRS constraints are fulfilled (violations <= {FULFILLED_TOL})",
           max(rv.values()) <= FULFILLED_TOL, max_violation={k: v for k, v in rv.items() if v > 0})

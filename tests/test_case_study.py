@@ -263,6 +263,12 @@ def _claim_checks(case, raw):
     simul = any((act_r[:, i] & act_r[:, j]).any()
                 for i, j in itertools.combinations(range(len(names)), 2))
     checks["simultaneously active"] = (simul, {})
+    f_rr = np.linalg.norm(res["rrs.filt.y"], axis=1)
+    any_r = act_r.any(axis=1)
+    first_r = int(np.argmax(any_r))
+    checks["f_RR is non-zero"] = (bool(any_r.any() and (f_rr[any_r] > 0).all()
+                                       and (f_rr[:first_r] == 0).all()),
+                                  {"ticks_active": int(any_r.sum())})
     checks["RRS constraints are fulfilled"] = (raw["sigma_rrs"].max() <= TOL, {})
 
     lam_t = res.time("saa.scale.y")
