@@ -185,10 +185,13 @@ class Simulator:
         upds = [e for e in due if e.upd is not None and not e.block.is_continuous]
         return outs, upds
 
+    def _due(self, k: int) -> tuple[int, ...]:
+        return tuple(sorted({e.stride for e in self.entries if k % e.stride == 0}))
+
     def _pattern_at(self, k: int) -> tuple[list[_Entry], list[_Entry]]:
         if self._phase is not None:
             return self._patterns[self._phase[k % self.hyper]]
-        return self._pattern(tuple(sorted({e.stride for e in self.entries if k % e.stride == 0})))
+        return self._pattern(self._due(k))
 
     # -- state ------------------------------------------------------------------------------
     def reset(self) -> None:
@@ -293,12 +296,20 @@ class Simulator:
         num, den = base.numerator, base.denominator
         h = num / den
         vals, states, counts = self.vals, self.states, log.counts
-        cur: tuple | None = None
+        cur: _Tick | None = None
         hyper = self.hyper
         run_sched = None  # each distinct pattern planned once, then one reference per phase
         if self._phase is not None:
             planned = [log.plan(p) for p in self._patterns]
             run_sched = [planned[i] for i in self._phase.tolist()]
+        by_key: dict[tuple[int, ...], _Tick] = {}
+
+        def plan_at(k: int) -> _Tick:  # hyperperiods too long to tabulate: plan on demand
+            key = self._due(k)
+            if key not in by_key:
+                by_key[key] = log.plan(self._pattern(key))
+            return by_key[key]
+
         stop_reason = "t_end"
         k = 0
         t = 0.0
@@ -306,22 +317,8 @@ class Simulator:
             self._first_tick()
             while k <= k_end:
                 t = k * num / den
-                outs, upds = run_sched[k % hyper] if run_sched is not None else \
-                    log.plan(self._pattern_at(k))
-                for cur in outs:
-                    out, bi, get, o0, no, refs, _ = cur
-                    y = out(t, states[bi], get(vals))
-                    if no == 1:
-                        vals[o0] = y
-                    else:
-                        vals[o0:o0 + no] = y
-                    if refs is not None:  # by reference: outputs are never mutated later
-                        c = counts[bi]
-                        refs[c] = y
-                        counts[bi] = c + 1
-                for cur in upds:
-                    upd, bi, get, _ = cur
-                    states[bi] = upd(t, states[bi], get(vals))
+                cur = run_sched[k % hyper] if run_sched is not None else plan_at(k)
+                cur.fn(t, vals, states, counts)
                 cur = None
                 k += 1
                 if stop_slot is not None and stop_pred(vals[stop_slot]):
@@ -349,7 +346,7 @@ class Simulator:
             if isinstance(exc, SimulationError):
                 exc.results = res
                 raise
-            cur = cur[-1] if cur is not None else self._failing  # the tuple's last item: _Entry
+            cur = cur.failing() if cur is not None else self._failing
             if cur is None:
                 raise SimulationError(
                     f"run failed at t={t:.6g} s while integrating the continuous states: "
@@ -502,6 +499,19 @@ class Simulator:
             )
 
 
+class _Tick:
+    """A compiled schedule pattern and, after a failure, the block that raised."""
+
+    __slots__ = ("fn", "order", "_failed")
+
+    def __init__(self, fn: Callable[..., None], order: list[_Entry], failed: list[int]) -> None:
+        self.fn, self.order, self._failed = fn, order, failed
+
+    def failing(self) -> _Entry | None:
+        j = self._failed[0]
+        return self.order[j] if j >= 0 else None
+
+
 class _Log:
     """Preallocated logs of one run.
 
@@ -533,13 +543,44 @@ class _Log:
                 self.moved[e.bi] = 0
             self.slots[e.bi].append((s, None if e.no == 1 else s - e.o0))
 
-    def plan(self, pattern: tuple[list[_Entry], list[_Entry]]) -> tuple[list, list]:
-        """The hot loop's view of a schedule pattern: plain tuples, no attribute lookups."""
+    def plan(self, pattern: tuple[list[_Entry], list[_Entry]]) -> _Tick:
+        """Compile a schedule pattern into one straight-line Python function.
+
+        The function does, for every block of the pattern in order, what the generic loop
+        would: gather the inputs, call ``output``, store the outputs, log one reference; then
+        every ``update``. Unrolled, it has no per-block loop, tuple unpacking or attribute
+        lookup left (about half the framework's cost per tick). On an exception it records
+        which block failed and re-raises.
+        """
         outs, upds = pattern
-        return (
-            [(e.out, e.bi, e.get, e.o0, e.no, self.refs.get(e.bi), e) for e in outs],
-            [(e.upd, e.bi, e.get, e) for e in upds],
-        )
+        env: dict[str, Any] = {}
+        lines = ["def tick(t, vals, states, counts):", "    cur = -1", "    try:"]
+        order = list(outs) + list(upds)
+        for j, e in enumerate(order):
+            ins = ", ".join(f"vals[{i}]" for i in e.idx)
+            ins = f"({ins},)" if len(e.idx) == 1 else f"({ins})"
+            lines.append(f"        cur = {j}")
+            if j < len(outs):
+                env[f"f{j}"] = e.out
+                lines.append(f"        y = f{j}(t, states[{e.bi}], {ins})")
+                if e.no == 1:
+                    lines.append(f"        vals[{e.o0}] = y")
+                else:
+                    lines.append(f"        vals[{e.o0}:{e.o0 + e.no}] = y")
+                if e.bi in self.refs:
+                    env[f"r{j}"] = self.refs[e.bi]
+                    lines.append(f"        c = counts[{e.bi}]; r{j}[c] = y; "
+                                 f"counts[{e.bi}] = c + 1")
+            else:
+                env[f"f{j}"] = e.upd
+                lines.append(f"        states[{e.bi}] = f{j}(t, states[{e.bi}], {ins})")
+        if not order:
+            lines.append("        pass")  # a tick at which nothing is due
+        lines += ["    except BaseException:", "        failed[0] = cur", "        raise"]
+        failed = [-1]
+        env["failed"] = failed
+        exec(compile("\n".join(lines), f"<schedule of {len(order)} blocks>", "exec"), env)
+        return _Tick(env["tick"], order, failed)
 
     def _move(self) -> list[tuple[int, int, int]]:
         """Copy the references logged since the last call into the buffers, then drop them."""
