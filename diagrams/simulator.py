@@ -549,8 +549,8 @@ class _Log:
         The function does, for every block of the pattern in order, what the generic loop
         would: gather the inputs, call ``output``, store the outputs, log one reference; then
         every ``update``. Unrolled, it has no per-block loop, tuple unpacking or attribute
-        lookup left (about half the framework's cost per tick). On an exception it records
-        which block failed and re-raises.
+        lookup left (the case study runs 3-5 % faster than with the generic loop). On an
+        exception it records which block failed and re-raises.
         """
         outs, upds = pattern
         env: dict[str, Any] = {}
