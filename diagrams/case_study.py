@@ -83,6 +83,12 @@ def _held(res: Results, name: str, t: np.ndarray) -> np.ndarray:
     return res[name][idx]
 
 
+def sigma_along(cset: Any, X: np.ndarray) -> np.ndarray:
+    """σ_i of a `ConstraintSet` at every row of ``X`` (N, n) -> (N, N_constraints)."""
+    f = ca.Function("sigma_along", [cset.x], [cset.sigma_sx])
+    return np.array(f.map(len(X), "thread", 2)(np.asarray(X).T)).T
+
+
 def derive_signals(model: Fig1Model, res: Results) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Evaluate the figure signals on every base tick from the logged robot state."""
     p = model.params
@@ -105,14 +111,8 @@ def derive_signals(model: Fig1Model, res: Results) -> tuple[np.ndarray, dict[str
     q_norm = (q - qmid) / (dqmax / 2)
     p_star = _held(res, "pca.add.y", t)
     e_norm = np.linalg.norm(p_star - P, axis=1)
-    cs_p = model.pca_constraints
-    sig_p = np.array(ca.Function("sp", [cs_p.x], [ca.vertcat(*[c.on(cs_p.x)[0]
-                                                                for c in cs_p.constraints])])
-                     .map(n)(P.T)).T
-    cs_q = model.rrs_constraints
-    sig_q = np.array(ca.Function("sq", [cs_q.x], [ca.vertcat(*[c.on(cs_q.x)[0]
-                                                                for c in cs_q.constraints])])
-                     .map(n, "thread", 2)(q.T)).T
+    sig_p = sigma_along(model.pca_constraints, P)
+    sig_q = sigma_along(model.rrs_constraints, q)
     signals = {
         "p": P,
         "p_star": p_star,
@@ -161,9 +161,7 @@ def summarize_case(model: Fig1Model, res: Results, t: np.ndarray,
     # PCA (Fig. 7, 8)
     tp = res.time("pca.law.phi")
     phi_p = res["pca.law.phi"]
-    sig_star = np.column_stack([
-        res["pca.add.y"][:, 1] - p.y_a, -(res["pca.add.y"][:, 1] - p.y_b),
-        res["pca.add.y"][:, 2] - p.z_c, -(res["pca.add.y"][:, 2] - p.z_d)])
+    sig_star = sigma_along(model.pca_constraints, res["pca.add.y"])  # eqs 32-35 at p*_ref
     pca: dict[str, Any] = {}
     for i, name in enumerate(PCA_NAMES):
         pca[name] = {
