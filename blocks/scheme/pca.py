@@ -18,7 +18,7 @@ import numpy as np
 
 from ..constraints.bounds import PCBoundCheck
 from ..constraints.constraint import ConstraintSet
-from ..core import Block, Input, Output, ParameterError, check_positive
+from ..core import Block, Input, Output
 from .switching import BoundReporting, normalised_action
 
 __all__ = ["PCASwitchingLaw"]
@@ -52,21 +52,13 @@ class PCASwitchingLaw(BoundReporting, Block):
     bound = Output(1, feedthrough=True, doc="lower bound on ||u_SMp|| (0: none active)")
     transversal = Output(1, feedthrough=True, doc="1 if the transversality condition holds")
     gain_name = "u_PC+"
+    bound_check = PCBoundCheck
 
     def __init__(self, constraints: ConstraintSet, amplitude: float, alpha: float, period: Any,
                  check_bound: bool = True) -> None:
         super().__init__(period=period)
-        if not isinstance(constraints, ConstraintSet):
-            raise ParameterError("PCASwitchingLaw: 'constraints' must be a ConstraintSet")
-        self.cset = constraints
-        self.m, self.N = constraints.n, constraints.N
-        self.amplitude = check_positive("PCASwitchingLaw", "amplitude", amplitude)
-        self.alpha = check_positive("PCASwitchingLaw", "alpha", alpha)
-        self.check_bound = bool(check_bound)
-        self._bound = PCBoundCheck(constraints, self.alpha) if self.check_bound else None
-        self._u0 = np.zeros(self.m)
-        self._zero = np.zeros(1)
-        self._one = np.ones(1)
+        self._init_law(constraints, amplitude, alpha, check_bound)
+        self.m = self.cset.n
 
     def output(self, t: float, x: None, u: list[np.ndarray]) -> tuple[np.ndarray, ...]:
         p_star, p_star_dot = u[0], u[1]

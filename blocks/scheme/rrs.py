@@ -15,7 +15,7 @@ import numpy as np
 
 from ..constraints.bounds import RRBoundCheck
 from ..constraints.constraint import ConstraintSet
-from ..core import Block, Input, Output, ParameterError, check_positive
+from ..core import Block, Input, Output, ParameterError
 from ..robot.redundancy import NullSpaceBasis
 from .switching import BoundReporting, normalised_action
 
@@ -105,22 +105,14 @@ class RRSSwitchingLaw(BoundReporting, Block):
     bound = Output(1, feedthrough=True, doc="lower bound on ||u_SMb|| (0: none active)")
     transversal = Output(1, feedthrough=True, doc="1 if the transversality condition holds")
     gain_name = "u_RR+"
+    bound_check = RRBoundCheck
 
     def __init__(self, constraints: ConstraintSet, amplitude: float, alpha: float, period: Any,
                  m: int = 3, check_bound: bool = True) -> None:
         super().__init__(period=period)
-        if not isinstance(constraints, ConstraintSet):
-            raise ParameterError("RRSSwitchingLaw: 'constraints' must be a ConstraintSet")
-        self.cset = constraints
-        self.n, self.N, self.m = constraints.n, constraints.N, int(m)
-        self.amplitude = check_positive("RRSSwitchingLaw", "amplitude", amplitude)
-        self.alpha = check_positive("RRSSwitchingLaw", "alpha", alpha)
-        self.check_bound = bool(check_bound)
-        self._bound = RRBoundCheck(constraints, self.alpha) if self.check_bound else None
+        self._init_law(constraints, amplitude, alpha, check_bound)
+        self.n, self.m = self.cset.n, int(m)
         self._memo: tuple[Any, ...] | None = None
-        self._u0 = np.zeros(self.n)
-        self._zero = np.zeros(1)
-        self._one = np.ones(1)
 
     def output(self, t: float, x: None, u: list[np.ndarray]) -> tuple[np.ndarray, ...]:
         q, qd, B = u[0], u[1], u[2]

@@ -30,6 +30,26 @@ class BoundReporting:
     """
 
     gain_name = "u+"
+    bound_check: type = type(None)  # PCBoundCheck or RRBoundCheck
+
+    def _init_law(self, constraints: Any, amplitude: float, alpha: float,
+                  check_bound: bool) -> None:
+        """The parameters both laws validate and keep (eqs 20-21, 28-29)."""
+        from ..constraints.constraint import ConstraintSet
+        from ..core import ParameterError, check_positive
+
+        who = type(self).__name__
+        if not isinstance(constraints, ConstraintSet):
+            raise ParameterError(f"{who}: 'constraints' must be a ConstraintSet")
+        self.cset = constraints
+        self.N = constraints.N
+        self.amplitude = check_positive(who, "amplitude", amplitude)
+        self.alpha = check_positive(who, "alpha", alpha)
+        self.check_bound = bool(check_bound)
+        self._bound = self.bound_check(constraints, self.alpha) if self.check_bound else None
+        self._u0 = np.zeros(constraints.n)  # the action when nothing is active
+        self._zero = np.zeros(1)
+        self._one = np.ones(1)
 
     def _monitor(self, logs: dict[str, tuple[np.ndarray, np.ndarray]]) -> BoundMonitor:
         t, phi = logs["phi"]
