@@ -188,11 +188,6 @@ class Simulator:
     def _due(self, k: int) -> tuple[int, ...]:
         return tuple(sorted({e.stride for e in self.entries if k % e.stride == 0}))
 
-    def _pattern_at(self, k: int) -> tuple[list[_Entry], list[_Entry]]:
-        if self._phase is not None:
-            return self._patterns[self._phase[k % self.hyper]]
-        return self._pattern(self._due(k))
-
     # -- state ------------------------------------------------------------------------------
     def reset(self) -> None:
         """Put every state back to its initial value (as a fresh simulator would)."""
@@ -386,7 +381,7 @@ class Simulator:
         """Evaluate the tick-0 outputs once with shape checks, so that a block returning the
         wrong shape is named before the run (the state is untouched: outputs are pure)."""
         vals, states = self.vals, self.states
-        for e in self._pattern_at(0)[0]:
+        for e in self._pattern(self._due(0))[0]:
             self._failing = e
             y = e.out(0.0, states[e.bi], [vals[i] for i in e.idx])
             ys = (y,) if e.no == 1 else tuple(y)
