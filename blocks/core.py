@@ -118,6 +118,18 @@ def check_positive(block: str, name: str, value: Any) -> float:
     return v
 
 
+def check_vector(block: str, name: str, value: Any, n: int) -> np.ndarray:
+    """Return ``value`` as a new float array of exactly ``n`` finite values."""
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (n,):
+        raise ParameterError(
+            f"{block}: parameter {name!r} must have length {n}, got shape {np.shape(value)}"
+        )
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError(f"{block}: parameter {name!r} must be finite, got {value!r}")
+    return arr.copy()
+
+
 def check_nonnegative(block: str, name: str, value: Any) -> float:
     """Return ``value`` as a float, refusing anything not finite and >= 0."""
     v = float(value)

@@ -28,7 +28,7 @@ import casadi as ca
 import numpy as np
 
 from blocks.constraints.constraint import Constraint, ConstraintSet
-from blocks.core import ParameterError
+from blocks.core import ParameterError, check_vector
 
 __all__ = [
     "Q_MID",
@@ -110,17 +110,6 @@ def _positive_vector(where: str, name: str, value: float | Sequence[float], n: i
     if not np.all(np.isfinite(arr) & (arr > 0)):
         raise ParameterError(f"{where}: parameter {name!r} must be finite and > 0, got {value!r}")
     return np.broadcast_to(arr, (n,)).copy()
-
-
-def _vector(where: str, name: str, value: Sequence[float], n: int) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != (n,):
-        raise ParameterError(
-            f"{where}: parameter {name!r} must have length {n}, got shape {arr.shape}"
-        )
-    if not np.all(np.isfinite(arr)):
-        raise ParameterError(f"{where}: parameter {name!r} must be finite, got {value!r}")
-    return arr
 
 
 def _symbol_vector(where: str, name: str, x: ca.SX | None, n: int, default: str) -> ca.SX:
@@ -271,8 +260,8 @@ def rrs_constraints(
     if not ye > yf:
         raise ParameterError(f"{where}: parameter 'y_e' ({ye}) must be greater than 'y_f' ({yf})")
     Kp = _positive_vector(where, "K_planes", K_planes, 2 * P)
-    qm = _vector(where, "q_mid", q_mid, n)
-    dq = _vector(where, "dq_max", dq_max, n)
+    qm = check_vector(where, "q_mid", q_mid, n)
+    dq = check_vector(where, "dq_max", dq_max, n)
     if not np.all(dq > 0):
         raise ParameterError(f"{where}: parameter 'dq_max' must be > 0, got {list(dq_max)}")
     Kq = _positive_vector(where, "K_joints", K_joints, n)

@@ -13,20 +13,10 @@ import casadi as ca
 import numpy as np
 
 from ..compiled import CompiledFunction
-from ..core import Block, Input, Output, ParameterError, check_positive
+from ..core import Block, Input, Output, ParameterError, check_positive, check_vector
 from .dh import SerialChain
 
 __all__ = ["RobotPlant", "InverseDynamicsJointController"]
-
-
-def _joint_vector(block: str, name: str, value: Any, n: int) -> np.ndarray:
-    arr = np.zeros(n) if value is None else np.asarray(value, dtype=float).ravel()
-    if arr.shape != (n,):
-        raise ParameterError(f"{block}: parameter {name!r} must have length {n}, "
-                             f"got shape {np.shape(value)}")
-    if not np.all(np.isfinite(arr)):
-        raise ParameterError(f"{block}: parameter {name!r} must be finite, got {arr.tolist()}")
-    return arr.copy()
 
 
 class RobotPlant(Block):
@@ -70,8 +60,10 @@ class RobotPlant(Block):
                                  f"got {type(chain).__name__}")
         self.chain = chain
         self.n = chain.n
-        self.q0 = _joint_vector("RobotPlant", "q0", q0, self.n)
-        self.qd0 = _joint_vector("RobotPlant", "qd0", qd0, self.n)
+        self.q0 = check_vector("RobotPlant", "q0", np.zeros(self.n) if q0 is None else q0,
+                               self.n)
+        self.qd0 = check_vector("RobotPlant", "qd0", np.zeros(self.n) if qd0 is None else qd0,
+                                self.n)
         fd = chain.forward_dynamics_function(friction=friction, motor_inertia=motor_inertia)
         self.native = native
         x, tau = ca.SX.sym("x", 2 * self.n), ca.SX.sym("tau", self.n)
