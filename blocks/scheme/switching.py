@@ -13,13 +13,13 @@ release)`` a law applies at tick k the amplitude
     a        = exp(−T / release)
 
 (target_k = 0 when nothing is active). The rise to a higher bound is immediate and only the
-decay is low-pass filtered: a filtered rise would lag a rising bound and leave the gain below
-it, which is what the bound exists to prevent. The ceiling (optional) is there because the
-bound is a continuous-time sufficient condition that grows as 1/eig_min where the projected
-gradients of active constraints are nearly parallel: on Section 7 the RRS bound exceeds the
-paper's gain at 139 ticks (about 70 ms), by up to 226 times, and following it there drives
-the 0.5 ms / 5 ms loop unstable (the ceiling study, docs/comparison.md). At the ceiling the
-gain may be below the bound, and the bound monitor
+decay is low-pass filtered: a filtered rise would lag a rising bound and leave the gain
+below it, which is what the bound exists to prevent. The ceiling (optional) is there
+because the bound is a continuous-time sufficient condition that grows as 1/eig_min where
+the projected gradients of active constraints are nearly parallel: on Section 7 the RRS
+bound exceeds the paper's gain at 139 ticks (about 70 ms), by up to 226 times, and
+following it there drives the 0.5 ms / 5 ms loop unstable (the ceiling study,
+docs/comparison.md). At the ceiling the gain may be below the bound, and the bound monitor
 reports those ticks as it does for fixed gains. Where transversality fails the bound is
 undefined (``nan``): the law then applies the fixed amplitude it was given (Section 7.3's
 hand-tuned value). Holding a small previous amplitude instead let three side-plane
