@@ -45,7 +45,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from fractions import Fraction
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -212,6 +212,12 @@ class Block:
     outputs = _Ports("_output_decls")
     #: Number of event indicators (zero-crossing guards) of a continuous block; see `events`.
     n_events: int = 0
+    #: Attributes (floats or float arrays) that the symbolic methods read as ``self.<name>``
+    #: and that may change between runs without rebuilding: the compiled mode traces the
+    #: ones it is asked for as CasADi symbols and reads their current values at each run
+    #: (docs/compiled.md, "Tunable parameters"). Structural attributes (sizes, periods,
+    #: flags that change the graph) are never tunable.
+    tunable: ClassVar[tuple[str, ...]] = ()
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)

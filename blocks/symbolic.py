@@ -10,16 +10,18 @@ block writer (or a test) sees at once whether, and where, a block fails to trace
 
 from __future__ import annotations
 
+import contextlib
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from .core import Block, NotTraceableError
+from .core import Block, NotTraceableError, ParameterError
 
-__all__ = ["column", "traced", "check_traceable", "SYMBOLIC_TYPES"]
+__all__ = ["column", "traced", "check_traceable", "SYMBOLIC_TYPES", "tunable_shape",
+           "tunable_value", "tunable_symbols"]
 
 #: CasADi symbolic types a symbolic method may receive.
 SYMBOLIC_TYPES = (ca.SX, ca.MX)
@@ -91,16 +93,80 @@ def _refuse_nan_constants(block: Block, what: str, fn: ca.Function) -> None:
             )
 
 
+def tunable_shape(block: Block, attr: str) -> tuple[int, ...]:
+    """The shape of the tunable attribute ``attr`` of ``block`` (``()`` for a float).
+
+    Raises
+    ------
+    ParameterError
+        Naming the block and the attribute, when ``attr`` is not in the class's `tunable`
+        declaration or its value is not a float or a float array.
+    """
+    declared = type(block).tunable
+    if attr not in declared:
+        raise ParameterError(
+            f"block {block.name!r} ({type(block).__name__}): attribute {attr!r} is not tunable; "
+            f"its class declares tunable = {declared!r}")
+    value = getattr(block, attr, None)
+    if isinstance(value, (float, int, np.floating, np.integer)) and not isinstance(
+            value, (bool, np.bool_)):
+        return ()
+    if isinstance(value, np.ndarray) and value.dtype.kind in "fi" and value.ndim <= 2:
+        return tuple(int(d) for d in value.shape)
+    raise ParameterError(
+        f"block {block.name!r} ({type(block).__name__}): tunable attribute {attr!r} must be a "
+        f"float or a 1-D/2-D float array, got {type(value).__name__}")
+
+
+def tunable_value(block: Block, attr: str, shape: tuple[int, ...]) -> np.ndarray:
+    """The current value of a tunable attribute, flat (row by row), checked finite and of the
+    ``shape`` it was traced with (`ParameterError` naming the block and attribute)."""
+    value = np.asarray(getattr(block, attr), dtype=float)
+    if value.shape != shape:
+        raise ParameterError(
+            f"block {block.name!r}: tunable attribute {attr!r} was compiled with shape "
+            f"{shape}, now has shape {value.shape}; a change of size needs a new "
+            "CompiledSimulator")
+    if not np.isfinite(value).all():
+        raise ParameterError(f"block {block.name!r}: tunable attribute {attr!r} is not "
+                             f"finite: {value.tolist()!r}")
+    return value.ravel()
+
+
+@contextlib.contextmanager
+def tunable_symbols(block: Block, attrs: Sequence[str], p: Any) -> Iterator[None]:
+    """Within the block, ``self.<attr>`` is a slice of the symbol ``p`` (the attributes'
+    values flattened row by row, in the order of ``attrs``); the values are restored after."""
+    saved = {a: getattr(block, a) for a in attrs}
+    at = 0
+    try:
+        for a in attrs:
+            shape = tunable_shape(block, a)
+            n = int(np.prod(shape))
+            piece = p[at:at + n]
+            if len(shape) == 2:
+                piece = ca.reshape(piece, shape[1], shape[0]).T
+            setattr(block, a, piece)
+            at += n
+        yield
+    finally:
+        for a, v in saved.items():
+            setattr(block, a, v)
+
+
 def _port_sizes(block: Block, ports: tuple[Any, ...]) -> list[int]:
     return [int(np.prod(block.port_shape(p))) for p in ports]
 
 
-def check_traceable(block: Block, u0: list[np.ndarray] | None = None
-                    ) -> dict[str, ca.Function]:
+def check_traceable(block: Block, u0: list[np.ndarray] | None = None,
+                    tunable: Sequence[str] = ()) -> dict[str, ca.Function]:
     """Build the block's symbolic equations as CasADi Functions of ``(t, x, u1, u2, ...)``.
 
     ``u0``, the block's inputs at tick 0, is handed to `Block.symbolic_state_at` (a block
     whose initial state derives from them); without it `Block.symbolic_state` gives it.
+    ``tunable`` names attributes of the block's `Block.tunable` declaration traced as
+    symbols: each Function then takes one more input, ``tunable``, their values flattened
+    row by row in that order (`tunable_symbols`).
 
     Returns
     -------
@@ -121,13 +187,23 @@ def check_traceable(block: Block, u0: list[np.ndarray] | None = None
     [2.0, 4.0, 6.0]
     """
     x0 = block.symbolic_state() if u0 is None else block.symbolic_state_at(u0)
+    sizes = [int(np.prod(tunable_shape(block, a))) for a in tunable]
+    p = ca.SX.sym("p", sum(sizes)) if tunable else None
+    with tunable_symbols(block, tunable, p) if tunable else contextlib.nullcontext():
+        return _symbolic_functions(block, x0, p)
+
+
+def _symbolic_functions(block: Block, x0: np.ndarray | None, tp: Any
+                        ) -> dict[str, ca.Function]:
+    """`check_traceable`'s Functions, the tunable symbol ``tp`` (or None) a last input."""
     t = ca.SX.sym("t")
     x = None if x0 is None else ca.SX.sym("x", x0.size)
     us = [ca.SX.sym(f"u_{p.name}", n) for p, n in zip(block.inputs,
                                                       _port_sizes(block, block.inputs),
                                                       strict=True)]
-    args = [t, ca.SX(0, 1) if x is None else x, *us]
-    names = ["t", "state", *[f"in_{p.name}" for p in block.inputs]]
+    args = [t, ca.SX(0, 1) if x is None else x, *us] + ([] if tp is None else [tp])
+    names = ["t", "state", *[f"in_{p.name}" for p in block.inputs]] + (
+        [] if tp is None else ["tunable"])
     out: dict[str, ca.Function] = {}
     if block.outputs:
         ys = block.symbolic_output(t, x, us)

@@ -27,6 +27,7 @@ class Gain(Block):
 
     u = Input("n", doc="input")
     y = Output("m", feedthrough=True, doc="k u")
+    tunable = ("k",)
 
     def __init__(self, k: Any, n: int = 1, *, period: Any = None) -> None:
         super().__init__(period=period)
@@ -46,7 +47,8 @@ class Gain(Block):
         return self.k @ u[0] if self._mat else self.k * u[0]
 
     def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
-        return ca.mtimes(ca.DM(self.k), u[0]) if self._mat else self.k * u[0]
+        k = self.k if isinstance(self.k, (ca.SX, ca.MX)) else ca.DM(self.k)  # a tunable symbol
+        return ca.mtimes(k, u[0]) if self._mat else k * u[0]
 
 
 class Sum(Block):

@@ -26,6 +26,7 @@ class Constant(Block):
     """
 
     y = Output("shape", doc="the constant value")
+    tunable = ("value",)
 
     def __init__(self, value: Any, *, period: Any = None) -> None:
         super().__init__(period=period)
@@ -36,7 +37,8 @@ class Constant(Block):
         return self.value
 
     def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
-        return ca.DM(self.value)
+        v = self.value
+        return v if isinstance(v, (ca.SX, ca.MX)) else ca.DM(v)  # a tunable symbol as it is
 
 
 class TimeFunction(Block):

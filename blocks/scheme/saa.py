@@ -40,6 +40,7 @@ class WorkspaceSpeedLaw(Block):
     pd_dot = Input("m", doc="desired workspace velocity ṗ_d", unit="m/s")
     u = Output(1, feedthrough=True, doc="discontinuous signal u_SA,W")
     sigma = Output(1, feedthrough=True, doc="σ_SA,W", unit="m/s")
+    tunable = ("pdot_max",)
 
     def __init__(self, pdot_max: float, m: int = 3, *, period: Any) -> None:
         super().__init__(period=period)
@@ -72,6 +73,7 @@ class JointSpeedLaw(Block):
     qd_d = Input("n", doc="desired joint velocities q̇_d", unit="rad/s")
     u = Output(1, feedthrough=True, doc="discontinuous signal u_SA,J")
     sigma = Output(1, feedthrough=True, doc="max_i σ_SA,Ji", unit="rad/s")
+    tunable = ("qdot_max",)
 
     def __init__(self, qdot_max: Any, n: int = 5, *, period: Any) -> None:
         super().__init__(period=period)
@@ -80,21 +82,30 @@ class JointSpeedLaw(Block):
         if not (q > 0).all():
             raise ParameterError(f"JointSpeedLaw: 'qdot_max' must be > 0, got {qdot_max!r}")
         self.qdot_max = q
-        self._qmax = q.tolist()
-        self._uniform = float(q[0]) if (q == q[0]).all() else None
+        self._limits()
+
+    def _limits(self) -> tuple[list[float], float | None]:
+        """``qdot_max`` as a list, and its value when uniform (else None); recomputed when
+        ``qdot_max`` has been assigned a new array (a tunable parameter)."""
+        if getattr(self, "_limits_of", None) is not self.qdot_max:
+            q = self.qdot_max
+            self._cached = (q.tolist(), float(q[0]) if (q == q[0]).all() else None)
+            self._limits_of = q
+        return self._cached
 
     def output(self, t: float, x: None, u: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
         v = u[0].tolist()
-        if self._uniform is not None:  # one limit for every joint (Section 7.3 v)
-            s = max(max(v), -min(v)) - self._uniform
+        qmax, uniform = self._limits()
+        if uniform is not None:  # one limit for every joint (Section 7.3 v)
+            s = max(max(v), -min(v)) - uniform
         else:
-            s = max(abs(a) - b for a, b in zip(v, self._qmax, strict=True))
+            s = max(abs(a) - b for a, b in zip(v, qmax, strict=True))
         return (_ZERO if s >= 0 else _ONE), np.array([s])
 
     def symbolic_output(self, t: Any, x: None, u: list[Any]) -> tuple[Any, Any]:
-        v = u[0]
-        if self._uniform is not None:
-            s = ca.fmax(ca.mmax(v), -ca.mmin(v)) - self._uniform
-        else:
-            s = ca.mmax(ca.fabs(v) - ca.DM(self.qdot_max))
+        v, q = u[0], self.qdot_max
+        if not isinstance(q, (ca.SX, ca.MX)) and self._limits()[1] is not None:
+            s = ca.fmax(ca.mmax(v), -ca.mmin(v)) - self._limits()[1]
+        else:  # max_i (|v_i| - q_i): the same number as max_i |v_i| - q when uniform
+            s = ca.mmax(ca.fabs(v) - (q if isinstance(q, (ca.SX, ca.MX)) else ca.DM(q)))
         return ca.if_else(s >= 0, 0.0, 1.0), s

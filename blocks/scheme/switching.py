@@ -144,6 +144,9 @@ class BoundReporting:
 
     gain_name = "u+"
     bound_check: type = type(None)  # PCBoundCheck or RRBoundCheck
+    #: The fixed amplitude may change between runs (`set_amplitude`) without a rebuild: the
+    #: compiled mode traces it as a parameter when asked (`blocks.core.Block.tunable`).
+    tunable = ("amplitude",)
 
     def _init_law(self, constraints: Any, amplitude: float, alpha: float,
                   check_bound: bool, adaptive: AdaptiveGain | None = None) -> None:
@@ -163,7 +166,6 @@ class BoundReporting:
         self._u0 = np.zeros(constraints.n)  # the action when nothing is active
         self._zero = np.zeros(1)
         self._one = np.ones(1)
-        self._fixed_gain = np.array([self.amplitude])
         if adaptive is not None:
             if not isinstance(adaptive, AdaptiveGain):
                 raise ParameterError(f"{who}: 'adaptive' must be an AdaptiveGain or None, "
@@ -181,7 +183,12 @@ class BoundReporting:
         from ..core import check_positive
 
         self.amplitude = check_positive(type(self).__name__, "amplitude", amplitude)
-        self._fixed_gain = np.array([self.amplitude])
+
+    @property
+    def _fixed_gain(self) -> np.ndarray:
+        """The fixed amplitude as the ``gain`` output (read from ``amplitude`` each time, so a
+        new value is seen however it was set)."""
+        return np.array([self.amplitude])
 
     def initial_state(self) -> np.ndarray | None:
         """The previous applied amplitude (adaptive gains: the floor at t = 0), else None."""

@@ -15,26 +15,85 @@ the hyperperiod function chains the patterns of its ticks.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from blocks.core import Block, NotTraceableError
-from blocks.symbolic import check_traceable, column, traced
+from blocks.core import Block, NotTraceableError, ParameterError
+from blocks.symbolic import check_traceable, column, traced, tunable_shape, tunable_value
 
 from ..errors import DiagramError
 from ..schedule import continuous_feeders, slot_owners
 
-__all__ = ["Layout", "hyperperiod_function", "symbolic_predicate"]
+__all__ = ["Layout", "TunableParameter", "hyperperiod_function", "resolve_tunable",
+           "symbolic_predicate"]
 
 #: Up to this many SX instructions in a hyperperiod written out, block calls are expanded to SX.
 INLINE_MAX_INSTRUCTIONS = 20000
 
 
+@dataclass(frozen=True)
+class TunableParameter:
+    """One tunable attribute traced as a symbol: ``values[offset:offset + size]`` of the
+    compiled function's parameter input is ``block.attr`` flattened row by row.
+
+    Attributes
+    ----------
+    name : str
+        ``"<block path>.<attribute>"``, e.g. ``"pca.law.amplitude"``.
+    block, attr : str
+        The block's path in the flattened diagram and the attribute's name.
+    shape : tuple of int
+        The attribute's shape (``()`` for a float).
+    offset, size : int
+        Where it sits in the parameter vector, and how many numbers it holds.
+    """
+
+    name: str
+    block: str
+    attr: str
+    shape: tuple[int, ...]
+    offset: int
+    size: int
+
+
+def resolve_tunable(entries: list[Any], names: Sequence[str]) -> list[TunableParameter]:
+    """The tunable parameters named ``"<block path>.<attribute>"``, checked before tracing.
+
+    Raises
+    ------
+    ParameterError
+        For a name that is not a string, a duplicate, an unknown block (the blocks are
+        listed) or an attribute its block's class does not declare `Block.tunable`.
+    """
+    if isinstance(names, str):
+        raise ParameterError(f"tunable must be a list of 'block.attribute' names, got the "
+                             f"string {names!r}")
+    by_name = {e.name: e for e in entries}
+    out: list[TunableParameter] = []
+    at = 0
+    for name in names:
+        if not isinstance(name, str) or "." not in name:
+            raise ParameterError(f"tunable {name!r}: expected 'block path.attribute'")
+        if any(t.name == name for t in out):
+            raise ParameterError(f"tunable {name!r} is named twice")
+        block, attr = name.rsplit(".", 1)
+        if block not in by_name:
+            raise ParameterError(f"tunable {name!r}: no block {block!r} in the diagram; "
+                                 f"blocks: {sorted(by_name)}")
+        shape = tunable_shape(by_name[block].block, attr)
+        size = int(np.prod(shape))
+        out.append(TunableParameter(name, block, attr, shape, at, size))
+        at += size
+    return out
+
+
 class Layout:
-    """Where each block's state and each held output sits in the fused vector ``S``.
+    """Where each block's state and each held output sits in the fused vector ``S``, and
+    each tunable parameter in the parameter vector ``P``.
 
     Parameters
     ----------
@@ -45,51 +104,99 @@ class Layout:
         ``tick0() -> list of every output slot's value at tick 0``, from an interpreted tick 0;
         asked only when a block's initial state derives from its first inputs
         (`blocks.core.Block.symbolic_state_at`).
+    tunable : sequence of str
+        ``"<block path>.<attribute>"`` names traced as symbols (`resolve_tunable`).
+
+    Attributes
+    ----------
+    tunable : list of TunableParameter
+        The parameter vector's layout; `tunable_values` reads the attributes' values now.
+    n_tunable : int
+        Size of the parameter vector ``P`` (0 when nothing is tunable).
     """
 
-    def __init__(self, sim: Any, tick0: Callable[[], list[np.ndarray]] | None = None) -> None:
+    def __init__(self, sim: Any, tick0: Callable[[], list[np.ndarray]] | None = None,
+                 tunable: Sequence[str] = ()) -> None:
         self.entries = sim.entries
         self.base = sim.base
         self.hyper = int(sim.hyper)
+        self.tunable = resolve_tunable(self.entries, tunable)
+        self.n_tunable = sum(t.size for t in self.tunable)
+        self._blocks = {e.name: e.block for e in self.entries}
         self.fns: dict[int, dict[str, ca.Function]] = {}
+        self.params: dict[int, tuple[int, int]] = {}  # block -> its slice of P
         self.cont: dict[int, tuple[int, int]] = {}
         self.disc: dict[int, tuple[int, int]] = {}
         self.held: dict[int, tuple[int, int]] = {}
         self.sizes: dict[int, int] = {}
-        parts: list[np.ndarray] = [np.zeros(1)]
-        n = 1
-        x0s = {}
-        vals0: list[np.ndarray] | None = None
+        self._at = {e.bi: type(e.block).symbolic_state_at is not Block.symbolic_state_at
+                    for e in self.entries}
+        x0s = self.initial_states(tick0)
         for e in self.entries:
-            u0 = None
-            if type(e.block).symbolic_state_at is not Block.symbolic_state_at:
-                vals0 = tick0() if vals0 is None and tick0 is not None else vals0
-                if vals0 is None:
-                    raise NotTraceableError(f"block {e.name!r}: its initial state needs the "
-                                            "tick-0 inputs")
-                u0 = [np.asarray(vals0[i], float).ravel() for i in e.idx]
-            self.fns[e.bi] = _block_functions(e, u0)
-            x0s[e.bi] = (e.block.symbolic_state() if u0 is None
-                         else e.block.symbolic_state_at(u0))
+            mine = [t for t in self.tunable if t.block == e.name]
+            if mine:
+                self.params[e.bi] = (mine[0].offset, sum(t.size for t in mine))
+            self.fns[e.bi] = _block_functions(e, self._u0.get(e.bi), [t.attr for t in mine])
             for j, p in enumerate(e.block.outputs):
                 self.sizes[e.o0 + j] = int(np.prod(e.block.port_shape(p)))
+        n = 1
         for kind, target in ((True, self.cont), (False, self.disc)):
             for e in self.entries:
                 x0 = x0s[e.bi]
                 if e.block.is_continuous is kind and x0 is not None and x0.size:
                     target[e.bi] = (n, x0.size)
-                    parts.append(np.asarray(x0, float))
                     n += x0.size
         for e in self.entries:
             if not e.block.is_continuous:
                 for j in range(e.no):
-                    size = self.sizes[e.o0 + j]
-                    self.held[e.o0 + j] = (n, size)
-                    parts.append(np.zeros(size))
-                    n += size
+                    self.held[e.o0 + j] = (n, self.sizes[e.o0 + j])
+                    n += self.sizes[e.o0 + j]
         self.size = n
-        self.s0 = np.concatenate(parts)
+        self.s0 = self.state_vector(x0s)
         self.stage = _stage_entries(self.entries, self.cont)
+
+    def initial_states(self, tick0: Callable[[], list[np.ndarray]] | None
+                       ) -> dict[int, np.ndarray | None]:
+        """Every block's symbolic initial state from its current parameters (a block whose
+        state starts from its tick-0 inputs asks ``tick0``)."""
+        vals0 = None
+        self._u0: dict[int, list[np.ndarray]] = {}
+        x0s = {}
+        for e in self.entries:
+            if not self._at[e.bi]:
+                x0s[e.bi] = e.block.symbolic_state()
+                continue
+            vals0 = tick0() if vals0 is None and tick0 is not None else vals0
+            if vals0 is None:
+                raise NotTraceableError(f"block {e.name!r}: its initial state needs the "
+                                        "tick-0 inputs")
+            self._u0[e.bi] = [np.asarray(vals0[i], float).ravel() for i in e.idx]
+            x0s[e.bi] = e.block.symbolic_state_at(self._u0[e.bi])
+        return x0s
+
+    def state_vector(self, x0s: dict[int, np.ndarray | None]) -> np.ndarray:
+        """``S`` at tick 0 from the blocks' initial states (held outputs zero).
+
+        Raises
+        ------
+        ParameterError
+            When a block's state no longer has the size it was compiled with.
+        """
+        S = np.zeros(self.size)
+        for bi, (a, n) in {**self.cont, **self.disc}.items():
+            x0 = np.asarray(x0s[bi], float).ravel()
+            if x0.size != n:
+                raise ParameterError(f"block {self.entries[bi].name!r}: its initial state has "
+                                     f"{x0.size} values, compiled with {n}")
+            S[a:a + n] = x0
+        return S
+
+    def tunable_values(self) -> np.ndarray:
+        """The parameter vector ``P`` from the tunable attributes' current values."""
+        if not self.tunable:
+            return np.zeros(0)
+        return np.concatenate([tunable_value(self._blocks[t.block], t.attr, t.shape)
+                               for t in self.tunable])
 
     def inline(self) -> bool:
         """True when the hyperperiod is small enough to be expanded into one SX graph (each
@@ -99,14 +206,16 @@ class Layout:
         return per_tick * self.hyper * (4 if self.cont else 1) <= INLINE_MAX_INSTRUCTIONS
 
 
-def _block_functions(e: Any, u0: list[np.ndarray] | None) -> dict[str, ca.Function]:
-    """The block's symbolic Functions, with its feedthrough declarations checked."""
+def _block_functions(e: Any, u0: list[np.ndarray] | None, tunable: list[str]
+                     ) -> dict[str, ca.Function]:
+    """The block's symbolic Functions (its ``tunable`` attributes a last input), with its
+    feedthrough declarations checked."""
     if e.block.has_events:
         raise NotTraceableError(
             f"block {e.name!r} ({type(e.block).__name__}) has events (zero crossings, time or "
             "step events), which the compiled mode does not locate; run it in Simulator"
         )
-    fns = check_traceable(e.block, u0)
+    fns = check_traceable(e.block, u0, tunable)
     out = fns.get("output")
     if out is not None and e.block.inputs:
         ins = [f"in_{p.name}" for p in e.block.inputs]
@@ -130,8 +239,8 @@ def _stage_entries(entries: list[Any], cont: dict[int, tuple[int, int]]) -> list
 class _Tick:
     """Builds one tick pattern's expressions on an MX vector ``S``."""
 
-    def __init__(self, lay: Layout, S: ca.MX) -> None:
-        self.lay, self.S = lay, S
+    def __init__(self, lay: Layout, S: ca.MX, P: ca.MX) -> None:
+        self.lay, self.S, self.P = lay, S, P
         base = lay.base
         self.num, self.den = float(base.numerator), float(base.denominator)
         self.vals: dict[int, Any] = {s: S[a:a + n] for s, (a, n) in lay.held.items()}
@@ -144,6 +253,9 @@ class _Tick:
         ins = [self.vals[i] if i in self.vals else ca.MX.zeros(self.lay.sizes[i])
                for i in e.idx]
         args = [t, ca.MX(0, 1) if x is None else x] + ins
+        if e.bi in self.lay.params:
+            a, n = self.lay.params[e.bi]
+            args.append(self.P[a:a + n])
         return fn.call(args)
 
     def outputs(self, e: Any, t: Any, x: Any) -> None:
@@ -221,7 +333,9 @@ def symbolic_predicate(block_name: str, pred: Callable[[np.ndarray], Any], n: in
 
 def hyperperiod_function(lay: Layout, log: list[int], stop_slot: int | None,
                          stop_fn: ca.Function | None) -> ca.Function:
-    """``S -> (S after one hyperperiod, stop flag per tick, one matrix per logged slot)``.
+    """``(S, P) -> (S after one hyperperiod, stop flag per tick, one matrix per logged slot)``.
+
+    ``P`` is the tunable parameter vector (`Layout.tunable`; empty when none).
 
     Each logged slot's matrix has one column per firing of its block in the hyperperiod.
     """
@@ -229,22 +343,23 @@ def hyperperiod_function(lay: Layout, log: list[int], stop_slot: int | None,
     patterns: dict[tuple[int, ...], ca.Function] = {}
     strides = sorted({e.stride for e in lay.entries})
     S = ca.MX.sym("S", lay.size)
+    P = ca.MX.sym("P", lay.n_tunable)
     cur = S
     flags = []
     cols: dict[int, list[Any]] = {s: [] for s in log}
     for k in range(lay.hyper):
         key = tuple(s for s in strides if k % s == 0)
         if key not in patterns:
-            Sp = ca.MX.sym("S", lay.size)
-            outs = _Tick(lay, Sp).build(key, log, stop)
-            fn = ca.Function(f"tick{len(patterns)}", [Sp], outs)
+            Sp, Pp = ca.MX.sym("S", lay.size), ca.MX.sym("P", lay.n_tunable)
+            outs = _Tick(lay, Sp, Pp).build(key, log, stop)
+            fn = ca.Function(f"tick{len(patterns)}", [Sp, Pp], outs)
             patterns[key] = fn.expand() if lay.inline() else fn
-        res = patterns[key].call([cur])
+        res = patterns[key].call([cur, P])
         cur, flags = res[0], flags + [res[1]]
         due_logged = [s for s in log if _owner(lay, s).stride in key
                       or _owner(lay, s).block.is_continuous]
         for s, v in zip(due_logged, res[2:], strict=True):
             cols[s].append(v)
     outs = [cur, ca.horzcat(*flags)] + [ca.densify(ca.horzcat(*cols[s])) for s in log]
-    fn = ca.Function("hyper", [S], outs)
+    fn = ca.Function("hyper", [S, P], outs)
     return fn.expand() if lay.inline() else fn

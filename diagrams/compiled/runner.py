@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import time as _time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from fractions import Fraction
 from typing import Any
 
@@ -23,6 +23,7 @@ import casadi as ca
 import numpy as np
 
 from blocks.compiled import CompiledFunction
+from blocks.core import Block
 
 from ..diagram import Diagram
 from ..errors import DiagramError, NonFiniteValueError
@@ -30,7 +31,7 @@ from ..logs import package_versions, summarize_blocks
 from ..progress import Progress
 from ..results import Results
 from ..simulator import Simulator
-from .fuse import Layout, hyperperiod_function, symbolic_predicate
+from .fuse import Layout, hyperperiod_function, resolve_tunable, symbolic_predicate
 
 __all__ = ["CompiledSimulator"]
 
@@ -60,22 +61,35 @@ class CompiledSimulator:
         Progress bar on stderr; None shows it only when stderr is a terminal.
     chunk_ticks : int
         Ticks per call of the compiled code (rounded down to whole hyperperiods, at least one).
+    tunable : sequence of str
+        ``"<block path>.<attribute>"`` of attributes in their block's `Block.tunable`
+        declaration (e.g. ``"pca.law.amplitude"``): traced as symbols, one parameter input of
+        the compiled code, read at each `run` (docs/compiled.md, "Tunable parameters"). A
+        name that is not tunable raises `blocks.core.ParameterError` before any tracing.
 
     Attributes
     ----------
     build_s : dict
         Seconds spent tracing the blocks (``"trace"``) and generating, compiling and loading
         the C (``"compile"``; a cached library only costs the load) for each ``until``.
+    layout : diagrams.compiled.fuse.Layout
+        The fused vector's layout; ``layout.tunable`` lists the tunable parameters (name,
+        block, attribute, shape, offset and size in the parameter vector).
     """
 
     def __init__(self, diagram: Diagram, dt: Any = None, log: str | list[str] | None = "all",
-                 progress: bool | None = None, chunk_ticks: int = 4096) -> None:
+                 progress: bool | None = None, chunk_ticks: int = 4096,
+                 tunable: Sequence[str] = ()) -> None:
         self.diagram = diagram
         self._sim = Simulator(diagram, dt=dt, log=log, progress=False)
         self.base: Fraction = self._sim.base
         self.progress = progress
+        self._first: Simulator | None = None
+        self._dt = dt
+        self._tick0_memo: dict[bytes, list[np.ndarray]] = {}
+        self._tunable = resolve_tunable(self._sim.entries, tunable)  # checked before tracing
         t0 = _time.perf_counter()
-        self.layout = Layout(self._sim, lambda: self._tick0(diagram, dt))
+        self.layout = Layout(self._sim, self._tick0, tunable)
         self.build_s: dict[str, float] = {"trace": _time.perf_counter() - t0}
         self._names = {e.o0 + j: f"{e.name}.{p.name}" for e in self._sim.entries
                        for j, p in enumerate(e.block.outputs)}
@@ -88,15 +102,37 @@ class CompiledSimulator:
         self._chunks: dict[str, _Chunk] = {}  # by the chunk function's serialisation
         self._memo: dict[Any, _Chunk] = {}  # by (until port, predicate object, progress)
 
-    @staticmethod
-    def _tick0(diagram: Diagram, dt: Any) -> list[np.ndarray]:
+    def _tick0(self) -> list[np.ndarray]:
         """Every output slot's value at tick 0, from one interpreted tick (what a block whose
-        initial state derives from its first inputs needs, `Block.symbolic_state_at`)."""
-        first = Simulator(diagram, dt=dt, log=None, progress=False)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # its bound checks report again in the real run
-            first.run(0.0)
-        return list(first.vals)
+        initial state derives from its first inputs needs, `Block.symbolic_state_at`).
+
+        Memoised by what it can depend on between runs: the tunable values and the other
+        blocks' initial states (e.g. a plant's q0)."""
+        blocks = {e.name: e.block for e in self._sim.entries}
+        parts = [getattr(blocks[t.block], t.attr) for t in self._tunable]
+        parts += [e.block.symbolic_state() for e in self._sim.entries
+                  if type(e.block).symbolic_state_at is Block.symbolic_state_at]
+        key = b"".join(np.asarray(v, float).tobytes() for v in parts if v is not None)
+        if key not in self._tick0_memo:
+            if self._first is None:
+                self._first = Simulator(self.diagram, dt=self._dt, log=None, progress=False)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # its bound checks report again in the real run
+                self._first.run(0.0)
+            self._tick0_memo = {key: list(self._first.vals)}
+        return self._tick0_memo[key]
+
+    def start_vectors(self) -> tuple[np.ndarray, np.ndarray]:
+        """(S at tick 0, P) from the blocks' current initial states and tunable values.
+
+        Raises
+        ------
+        ParameterError
+            Naming the block and attribute of a tunable value that is not finite or has
+            changed shape, or a block whose initial state changed size.
+        """
+        P = self.layout.tunable_values()
+        return self.layout.state_vector(self.layout.initial_states(self._tick0)), P
 
     def _slot(self, name: str, what: str) -> int:
         name = self._aliases.get(name, name)
@@ -123,7 +159,7 @@ class CompiledSimulator:
             if extra is not None and extra not in log:
                 log.append(extra)
         hyper = hyperperiod_function(self.layout, log, stop_slot, stop_fn)
-        chunk = hyper.mapaccum("chunk", self._n_hyper)
+        chunk = _chunk_function(hyper, self.layout.size, self.layout.n_tunable, self._n_hyper)
         key = chunk.serialize()
         if key not in self._chunks:
             t1 = _time.perf_counter()
@@ -155,6 +191,14 @@ class CompiledSimulator:
                                                       else f"until {until[0]}")
 
 
+def _chunk_function(hyper: ca.Function, n_state: int, n_tunable: int, n_hyper: int
+                    ) -> ca.Function:
+    """``(S, P) -> outputs of n_hyper hyperperiods`` (S carried, the same P in each)."""
+    acc = hyper.mapaccum("acc", n_hyper)
+    S, P = ca.MX.sym("S", n_state), ca.MX.sym("P", n_tunable)
+    return ca.Function("chunk", [S, P], acc.call([S, ca.repmat(P, 1, n_hyper)]))
+
+
 class _Run:
     """One run: the chunk loop, the preallocated logs and the stop search."""
 
@@ -174,7 +218,8 @@ class _Run:
         h = float(sim.base)
         bar = Progress(self.k_end * h, sim.progress)
         start = _time.perf_counter()
-        S = sim.layout.s0.copy()
+        S, P = sim.start_vectors()
+        fn.args[1][:] = P
         k0, reason, last = 0, "t_end", self.k_end
         try:
             while k0 <= self.k_end:
@@ -277,6 +322,8 @@ class _Run:
             "integrator": "rk4", "integrator_step": float(base), "integrator_options": {},
             "mode": "compiled", "chunk_ticks": self.ticks_per_call, "wall_s": wall,
             "build_s": dict(sim.build_s),
+            "tunable": {t.name: np.asarray(getattr(sim.layout._blocks[t.block], t.attr),
+                                           float).tolist() for t in sim.layout.tunable},
             "blocks": {e.name: {"type": type(e.block).__name__,
                                 "period": None if e.block.period is None else str(e.block.period),
                                 "parameters": e.block.parameters()}

@@ -98,3 +98,54 @@ def test_the_run_memo_tells_parameters_apart(monkeypatch):
     assert key_a == cs._memo_key(None, "native", 60.0, "rk4")
     assert key_a != cs._memo_key(Section7Params(K_p=21.0), "native", 60.0, "rk4")
     assert cs._memo_key(None, object(), 60.0, "rk4") is None  # a Block plant is never reused
+
+
+def _tunable_loop():
+    from blocks import Constant, Gain, StateSpace
+    from diagrams import Diagram
+
+    d = Diagram("tunable faults")
+    d.add(plant=StateSpace(([[0.0]], [[1.0]], [[1.0]], [[0.0]])), k=Gain(-2.0, period=0.01),
+          ref=Constant([1.0], period=0.01))
+    d.connect("plant.y", "k.u")
+    d.connect("k.y", "plant.u")
+    return d
+
+
+@pytest.mark.parametrize("names, words", [
+    (["nope.k"], ["no block 'nope'", "'k'", "'plant'"]),
+    (["k.n"], ["block 'k' (Gain)", "attribute 'n' is not tunable", "('k',)"]),
+    (["plant.A"], ["block 'plant' (StateSpace)", "'A' is not tunable"]),
+    (["k.k", "k.k"], ["'k.k' is named twice"]),
+    ("k.k", ["list of 'block.attribute' names", "'k.k'"]),
+    (["kk"], ["'kk'", "expected 'block path.attribute'"]),
+])
+def test_compiled_tunable_names_refused_before_tracing(names, words, monkeypatch):
+    """A tunable name that is not a declared tunable attribute of a block of the diagram is
+    refused in the constructor, before any block is traced."""
+    import diagrams.compiled.fuse as fuse
+    from diagrams.compiled import CompiledSimulator
+
+    def no_trace(*args, **kwargs):
+        raise AssertionError("traced before the tunable names were checked")
+
+    monkeypatch.setattr(fuse, "check_traceable", no_trace)
+    with pytest.raises(ParameterError) as info:
+        CompiledSimulator(_tunable_loop(), progress=False, tunable=names)
+    for w in words:
+        assert w in str(info.value), (w, str(info.value))
+
+
+def test_compiled_tunable_bad_value_at_run_names_block_and_attribute():
+    from diagrams.compiled import CompiledSimulator
+
+    d = _tunable_loop()
+    sim = CompiledSimulator(d, progress=False, tunable=["k.k", "ref.value"])
+    d.blocks["k"].k = math.nan
+    with pytest.raises(ParameterError, match="block 'k': tunable attribute 'k' is not finite"):
+        sim.run(0.1)
+    d.blocks["k"].k = -2.0
+    d.blocks["ref"].value = np.array([1.0, 2.0])
+    with pytest.raises(ParameterError, match=r"block 'ref': tunable attribute 'value' was "
+                       r"compiled with shape \(1,\), now has shape \(2,\)"):
+        sim.run(0.1)
