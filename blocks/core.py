@@ -263,6 +263,12 @@ class Block:
     # columns (a port of shape (r, c) comes flattened row by row). Return CasADi expressions
     # (or numbers) of the declared sizes. A block whose numeric method is plain arithmetic
     # that CasADi symbols support says so by ``symbolic_update = update``.
+    #: What a non-finite output of this block means in the compiled mode, for a block whose
+    #: symbolic form signals a failure that way (a `LookupTable` query outside its table:
+    #: the numeric block raises); None for none. The compiled runner checks such a block's
+    #: outputs at every firing, logged or not, and names this in its error.
+    symbolic_failure: str | None = None
+
     def symbolic_state(self) -> np.ndarray | None:
         """The initial state as one flat float vector for the symbolic form; None if none."""
         x0 = self.initial_state()

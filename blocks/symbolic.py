@@ -177,7 +177,8 @@ def check_traceable(block: Block, u0: list[np.ndarray] | None = None,
     Raises
     ------
     NotTraceableError
-        Naming the block and the method that does not trace.
+        Naming the block and the method that does not trace; a block with events (zero
+        crossings, time or step events) is refused as a whole.
 
     Examples
     --------
@@ -186,6 +187,13 @@ def check_traceable(block: Block, u0: list[np.ndarray] | None = None,
     >>> f(0.0, [], [1, 2, 3]).full().ravel().tolist()
     [2.0, 4.0, 6.0]
     """
+    if block.has_events:
+        raise NotTraceableError(
+            f"block {block.name!r} ({type(block).__name__}) has events (zero crossings, time "
+            "or step events): its state jumps at times the interpreted simulator locates "
+            "between ticks (diagrams.events), which the compiled mode does not; run it in "
+            "Simulator"
+        )
     x0 = block.symbolic_state() if u0 is None else block.symbolic_state_at(u0)
     sizes = [int(np.prod(tunable_shape(block, a))) for a in tunable]
     p = ca.SX.sym("p", sum(sizes)) if tunable else None

@@ -1,11 +1,18 @@
-"""A 1-D lookup table y = f(u) interpolated with scipy, refusing out-of-range queries."""
+"""A 1-D lookup table y = f(u) interpolated with scipy, refusing out-of-range queries.
+
+Its symbolic (compiled-mode) form writes the same interpolant in closed form: for each kind
+the interval is chosen by the comparisons scipy (or ``np.interp``) makes and the value by its
+arithmetic, so the compiled values equal the interpreted ones (the cubic spline's piecewise
+polynomial agrees with scipy's B-spline evaluation to rounding).
+"""
 
 from __future__ import annotations
 
 from typing import Any
 
+import casadi as ca
 import numpy as np
-from scipy.interpolate import interp1d
+from scipy.interpolate import PPoly, interp1d, make_interp_spline
 
 from ..core import Block, Input, Output, ParameterError, check_array, check_choice, check_size
 
@@ -82,3 +89,94 @@ class LookupTable(Block):
             if self.extrapolate == "hold":
                 q = np.minimum(np.maximum(q, self._lo), self._hi)
         return np.asarray(self._f(q), dtype=float)
+
+    # -- symbolic form (compiled mode) ----------------------------------------------------------
+    @property
+    def symbolic_failure(self) -> str | None:
+        """What a non-finite output means in the compiled mode (see `symbolic_output`)."""
+        rng = f"[{self._lo:g}, {self._hi:g}]"
+        if self.extrapolate == "error":
+            return (f"a query outside the table {rng} (extrapolate='error'; the interpreted "
+                    "run raises LookupRangeError there)")
+        if self.extrapolate == "linear" and self.kind in ("previous", "next"):
+            side = "below" if self.kind == "previous" else "above"
+            return f"a query {side} the table {rng}, where kind {self.kind!r} has no value"
+        return None
+
+    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
+        """The interpolant in closed form; +inf where the numeric block has no value.
+
+        A query the numeric block refuses (outside the table with ``extrapolate="error"``)
+        or answers with NaN (below the table for "previous", above it for "next", with
+        ``extrapolate="linear"``) gives +inf: the compiled run then stops with a
+        `NonFiniteValueError` naming this output and `symbolic_failure`.
+        """
+        q = u[0]
+        if self.extrapolate == "hold":
+            q = ca.fmin(ca.fmax(q, self._lo), self._hi)
+        y = _PIECEWISE[self.kind](self, q)
+        no_value = {"error": ca.logic_or(q < self._lo, q > self._hi)}
+        if self.extrapolate == "linear" and self.kind == "previous":
+            no_value["linear"] = q < self._lo
+        elif self.extrapolate == "linear" and self.kind == "next":
+            no_value["linear"] = q > self._hi
+        cond = no_value.get(self.extrapolate)
+        return y if cond is None else ca.if_else(cond, ca.inf, y)
+
+
+def _chain(q: Any, conds: list[tuple[float, Any]], last: Any, strict: bool) -> Any:
+    """``value_j`` for the first (bound_j, value_j) with q < bound_j (q <= bound_j unless
+    ``strict``), else ``last``: an interval search written as nested ``if_else``."""
+    expr = last
+    for bound, value in reversed(conds):
+        expr = ca.if_else(q < bound if strict else q <= bound, value, expr)
+    return expr
+
+
+def _linear(table: LookupTable, q: Any) -> Any:
+    """np.interp in range (interval x_j <= q < x_j+1, value s_j (q - x_j) + y_j); scipy's
+    searchsorted form (x_j < q <= x_j+1, end segments extended) when extrapolating."""
+    x, y = table.breakpoints.tolist(), table.values.tolist()
+    s = (np.diff(table.values) / np.diff(table.breakpoints)).tolist()
+    seg = [s[j] * (q - x[j]) + y[j] for j in range(len(s))]
+    if table.extrapolate == "linear":
+        return _chain(q, list(zip(x[1:-1], seg[:-1], strict=True)), seg[-1], strict=False)
+    return _chain(q, list(zip(x[1:], seg, strict=True)), y[-1], strict=True)
+
+
+def _nearest(table: LookupTable, q: Any) -> Any:
+    half = table.breakpoints / 2.0
+    bds = (half[1:] + half[:-1]).tolist()  # scipy's midpoints; a tie goes to the left
+    y = table.values.tolist()
+    return _chain(q, list(zip(bds, y[:-1], strict=True)), y[-1], strict=False)
+
+
+def _previous(table: LookupTable, q: Any) -> Any:
+    shift = np.nextafter(table.breakpoints, -np.inf).tolist()  # as scipy shifts them
+    y = table.values.tolist()
+    return _chain(q, list(zip(shift[1:], y[:-1], strict=True)), y[-1], strict=False)
+
+
+def _next(table: LookupTable, q: Any) -> Any:
+    shift = np.nextafter(table.breakpoints, np.inf).tolist()
+    y = table.values.tolist()
+    return _chain(q, list(zip(shift[:-1], y[:-1], strict=True)), y[-1], strict=True)
+
+
+def _cubic(table: LookupTable, q: Any) -> Any:
+    """scipy's not-a-knot cubic B-spline (``make_interp_spline(k=3)``) as its piecewise
+    polynomial, each piece in Horner form; the end pieces extend beyond the table."""
+    pp = PPoly.from_spline(make_interp_spline(table.breakpoints, table.values, k=3,
+                                              check_finite=False))
+    keep = np.flatnonzero(np.diff(pp.x) > 0)  # the spline's knots repeat at the ends
+    pieces = []
+    for i in keep:
+        dx = q - float(pp.x[i])
+        c = pp.c[:, i].tolist()
+        pieces.append(((c[0] * dx + c[1]) * dx + c[2]) * dx + c[3])
+    ends = [float(pp.x[i + 1]) for i in keep[:-1]]
+    return _chain(q, list(zip(ends, pieces[:-1], strict=True)), pieces[-1], strict=True)
+
+
+_PIECEWISE = {"linear": _linear, "nearest": _nearest, "previous": _previous, "next": _next,
+              "cubic": _cubic}

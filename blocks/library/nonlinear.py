@@ -112,3 +112,7 @@ class DeadZone(_Interval, Block):
         v = u[0]
         return np.where(v > self.upper, v - self.upper, np.where(v < self.lower, v - self.lower,
                                                                  0.0))
+
+    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
+        v, lo, hi = u[0], ca.DM(self.lower), ca.DM(self.upper)
+        return ca.if_else(v > hi, v - hi, ca.if_else(v < lo, v - lo, 0.0))

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import casadi as ca
 import numpy as np
 
 from ..core import (
@@ -23,6 +24,13 @@ __all__ = ["PID"]
 
 #: The anti-windup schemes of `PID`.
 ANTI_WINDUP = ("clamping", "back_calculation", "none")
+
+#: The elementwise operations of the PID law, on arrays and on CasADi symbols: the law is
+#: written once (`PID._terms`, `PID._next`) and serves the numeric and the symbolic form.
+_NUMPY = {"min": np.minimum, "max": np.maximum, "where": np.where, "sign": np.sign,
+          "and": np.logical_and, "ne": np.not_equal}
+_CASADI = {"min": ca.fmin, "max": ca.fmax, "where": ca.if_else, "sign": ca.sign,
+           "and": ca.logic_and, "ne": lambda a, b: a != b}
 
 
 class PID(Block):
@@ -128,23 +136,43 @@ class PID(Block):
         (zero: the transfer function's initial rest)."""
         return np.vstack([self.x0, np.zeros(self.n), np.zeros(self.n)])
 
-    def _terms(self, x: np.ndarray, e: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(d_k, v_k unsaturated sum, u_k saturated)."""
-        d = self._dpole * x[2] + self._dgain * (e - x[1])
-        v = self.kp * e + x[0] + d
-        return d, v, np.minimum(np.maximum(v, self.u_min), self.u_max)
+    def _terms(self, i: Any, e_prev: Any, d_prev: Any, e: Any, op: dict[str, Any]
+               ) -> tuple[Any, Any, Any]:
+        """(d_k, v_k unsaturated sum, u_k saturated) from the state rows and the error."""
+        d = self._dpole * d_prev + self._dgain * (e - e_prev)
+        v = self.kp * e + i + d
+        return d, v, op["min"](op["max"](v, self.u_min), self.u_max)
+
+    def _next(self, i: Any, e: Any, v: Any, y: Any, op: dict[str, Any]) -> Any:
+        """i_{k+1}: the integral advanced by T ki e_k, with the anti-windup."""
+        rate = self.ki * e
+        if self.anti_windup == "clamping":
+            pushing = op["and"](op["ne"](y, v), op["sign"](rate) == op["sign"](v - y))
+            rate = op["where"](pushing, 0.0, rate)
+        elif self.anti_windup == "back_calculation":
+            rate = rate + (y - v) / self.Tt
+        return i + self.T * rate
 
     def output(self, t: float, x: np.ndarray, u: list[np.ndarray]
                ) -> tuple[np.ndarray, np.ndarray]:
-        _, v, y = self._terms(x, u[0])
+        _, v, y = self._terms(x[0], x[1], x[2], u[0], _NUMPY)
         return y, (y != v).astype(float)
 
     def update(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
         e = u[0]
-        d, v, y = self._terms(x, e)
-        rate = self.ki * e
-        if self.anti_windup == "clamping":
-            rate = np.where((y != v) & (np.sign(rate) == np.sign(v - y)), 0.0, rate)
-        elif self.anti_windup == "back_calculation":
-            rate = rate + (y - v) / self.Tt
-        return np.vstack([x[0] + self.T * rate, e, d])
+        d, v, y = self._terms(x[0], x[1], x[2], e, _NUMPY)
+        return np.vstack([self._next(x[0], e, v, y, _NUMPY), e, d])
+
+    # symbolic form: the state rows (i, e_{k-1}, d_{k-1}) flattened, n values each
+    def _rows(self, x: Any) -> tuple[Any, Any, Any]:
+        n = self.n
+        return x[:n], x[n:2 * n], x[2 * n:]
+
+    def symbolic_output(self, t: Any, x: Any, u: list[Any]) -> tuple[Any, Any]:
+        _, v, y = self._terms(*self._rows(x), u[0], _CASADI)
+        return y, ca.if_else(y != v, 1.0, 0.0)
+
+    def symbolic_update(self, t: Any, x: Any, u: list[Any]) -> Any:
+        i, e_prev, d_prev = self._rows(x)
+        d, v, y = self._terms(i, e_prev, d_prev, u[0], _CASADI)
+        return ca.vertcat(self._next(i, u[0], v, y, _CASADI), u[0], d)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import casadi as ca
 import numpy as np
 
 from ..core import Block, Input, Output, check_broadcast, check_positive, check_size
@@ -50,3 +51,9 @@ class RateLimiter(Block):
 
     def update(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
         return self.output(t, x, u)
+
+    def symbolic_output(self, t: Any, x: Any, u: list[Any]) -> Any:
+        return x + ca.fmin(ca.fmax(u[0] - x, self._down), self._up)  # np.clip's min(max())
+
+    def symbolic_update(self, t: Any, x: Any, u: list[Any]) -> Any:
+        return self.symbolic_output(t, x, u)

@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+import casadi as ca
 import numpy as np
 
 from ..core import Block, Input, Inputs, Output, Outputs, ParameterError, check_size
@@ -48,6 +49,9 @@ class Mux(_Parts, Block):
     def output(self, t: float, x: None, u: list[np.ndarray]) -> np.ndarray:
         return np.concatenate(u)
 
+    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
+        return ca.vertcat(*u)
+
 
 class Demux(_Parts, Block):
     """y1, y2, ... = consecutive pieces of u.
@@ -70,6 +74,11 @@ class Demux(_Parts, Block):
 
     def output(self, t: float, x: None, u: list[np.ndarray]) -> Any:
         pieces = [p.copy() for p in np.split(u[0], self._cuts)]
+        return pieces[0] if len(pieces) == 1 else tuple(pieces)
+
+    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
+        ends = [0, *self._cuts, self.n]
+        pieces = [u[0][a:b] for a, b in zip(ends[:-1], ends[1:], strict=True)]
         return pieces[0] if len(pieces) == 1 else tuple(pieces)
 
 
@@ -106,3 +115,6 @@ class Selector(Block):
 
     def output(self, t: float, x: None, u: list[np.ndarray]) -> np.ndarray:
         return u[0][self.indices]
+
+    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
+        return u[0][self.indices.tolist()]

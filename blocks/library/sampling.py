@@ -5,6 +5,7 @@ from __future__ import annotations
 from fractions import Fraction
 from typing import Any
 
+import casadi as ca
 import numpy as np
 
 from ..core import Block, Input, Output, ParameterError, as_period, check_broadcast, check_size
@@ -157,3 +158,10 @@ class TransportDelay(Block):
 
     def update(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
         return np.vstack([x[1:], u[0][None, :]])
+
+    # symbolic form: the (steps, n) buffer flattened row by row, oldest first
+    def symbolic_output(self, t: Any, x: Any, u: list[Any]) -> Any:
+        return x[:self.n]
+
+    def symbolic_update(self, t: Any, x: Any, u: list[Any]) -> Any:
+        return ca.vertcat(x[self.n:], u[0])

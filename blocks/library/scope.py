@@ -43,6 +43,9 @@ class Scope(Block):
     def output(self, t: float, x: None, u: list[np.ndarray]) -> Any:
         return u[0].copy() if len(u) == 1 else tuple(v.copy() for v in u)
 
+    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
+        return u[0] if len(u) == 1 else tuple(u)
+
 
 def scope_log(diagram: Any) -> list[str]:
     """The ``log=`` list of a `diagrams.Simulator` that logs only the diagram's scopes.

@@ -98,6 +98,9 @@ class CompiledSimulator:
         wanted = (set(self._names.values()) if log == "all" else set() if log is None
                   else {self._aliases.get(n, n) for n in log})
         self._log = [s for s in sorted(self._names) if self._names[s] in wanted]
+        # outputs whose non-finite value is a block's failure (Block.symbolic_failure):
+        # computed and checked at every firing even when not logged
+        self._checked = [s for s, e in sorted(self._owner.items()) if e.block.symbolic_failure]
         self._n_hyper = max(1, int(chunk_ticks) // self.layout.hyper)
         self._chunks: dict[str, _Chunk] = {}  # by the chunk function's serialisation
         self._memo: dict[Any, _Chunk] = {}  # by (until port, predicate object, progress)
@@ -155,7 +158,8 @@ class CompiledSimulator:
             stop_fn = symbolic_predicate(until[0], until[1], n)
             stop_py = until[1] if stop_fn is None else None
         log = list(self._log)
-        for extra in (stop_slot if stop_py is not None else None, progress_slot):
+        for extra in (stop_slot if stop_py is not None else None, progress_slot,
+                      *self._checked):
             if extra is not None and extra not in log:
                 log.append(extra)
         hyper = hyperperiod_function(self.layout, log, stop_slot, stop_fn)
@@ -274,15 +278,17 @@ class _Run:
             ok = np.isfinite(block.reshape(count, -1)).all(axis=1)
             if not ok.all():
                 k_bad = (c0 + int(np.argmin(ok))) * st
-                if first_bad is None or k_bad < first_bad[0]:
+                if first_bad is None or (k_bad, s) < first_bad:  # the first one computed
                     first_bad = (k_bad, s)
         if first_bad is not None:
             k_bad, s = first_bad
             name = self.sim._owner[s].name
             t_bad = k_bad * float(self.sim.base)
+            why = self.sim._owner[s].block.symbolic_failure
             err = NonFiniteValueError(
                 f"non-finite value in output {self.sim._names[s]!r} of block {name!r} at "
-                f"t={t_bad:.6g} s (compiled mode)", name, t_bad, {}, None)
+                f"t={t_bad:.6g} s (compiled mode)" + (f": {why}" if why else ""),
+                name, t_bad, {}, None)
             err.k = last + 1
             raise err
 
