@@ -263,10 +263,8 @@ class Block:
     # columns (a port of shape (r, c) comes flattened row by row). Return CasADi expressions
     # (or numbers) of the declared sizes. A block whose numeric method is plain arithmetic
     # that CasADi symbols support says so by ``symbolic_update = update``.
-    #: What a non-finite output of this block means in the compiled mode, for a block whose
-    #: symbolic form signals a failure that way (a `LookupTable` query outside its table:
-    #: the numeric block raises); None for none. The compiled runner checks such a block's
-    #: outputs at every firing, logged or not, and names this in its error.
+    #: Why the symbolic output can be non-finite (a `LookupTable` query out of range, which the
+    #: numeric block refuses); the compiled runner checks such outputs, logged or not.
     symbolic_failure: str | None = None
 
     def symbolic_state(self) -> np.ndarray | None:
