@@ -79,7 +79,16 @@ def _signature(cls: type[Block]) -> str:
     return re.sub(r"\s+", " ", text)
 
 
-def _block_section(cls: type[Block]) -> list[str]:
+def _compiled_note(cls: type[Block]) -> str:
+    """Whether a library block fuses in the compiled mode (docs/compiled.md), and if not why."""
+    from .library import INTERPRETED_ONLY
+
+    why = INTERPRETED_ONLY.get(cls.__name__)
+    return ("Compiled mode: symbolic form, fuses." if why is None
+            else f"Compiled mode: interpreted only ({why}); refused by name.")
+
+
+def _block_section(cls: type[Block], library: bool = False) -> list[str]:
     doc = inspect.getdoc(cls) or ""
     body = re.split(r"\n(?:Parameters|Notes|Examples|Attributes)\n-+\n", doc)[0].strip()
     paragraphs = [" ".join(p.split()) if not p.startswith(("``", " ")) else p
@@ -97,6 +106,8 @@ def _block_section(cls: type[Block]) -> list[str]:
     params = _parameters_section(doc)
     if params:
         out += ["Parameters:", "", "```text", params, "```", ""]
+    if library:
+        out += [_compiled_note(cls), ""]
     return out
 
 
@@ -123,7 +134,7 @@ def reference_markdown() -> str:
         lines += [f"## {title}", ""]
         lines += [", ".join(f"[`{c.__name__}`](#{c.__name__.lower()})" for c in classes), ""]
         for cls in classes:
-            lines += _block_section(cls)
+            lines += _block_section(cls, library=package == "blocks")
     return "\n".join(lines).rstrip() + "\n"
 
 

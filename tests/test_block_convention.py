@@ -126,3 +126,53 @@ def test_rrs_law_pure():
     y2 = _pure(law, x, [a.copy() for a in u])
     assert all(np.array_equal(a, b) for a, b in zip(y, y2, strict=True))
     assert np.array_equal(y[0], [-2.0, 0.0]) and y[1][0] > 0  # active: u = -k A / ||k||
+
+
+#: One instance of every block class of blocks.library (a new class needs one here: the test
+#: below then decides whether it fuses in the compiled mode or is listed as interpreted-only).
+def _library_examples() -> dict[str, Block]:
+    import control
+
+    from blocks import library as lib
+
+    P = 0.01
+    return {
+        "Constant": lib.Constant([1.0, 2.0]), "TimeFunction": lib.TimeFunction(np.sin),
+        "Gain": lib.Gain([[1.0, 2.0]]), "Sum": lib.Sum("+-"), "Product": lib.Product((1, 2)),
+        "Saturation": lib.Saturation(-1.0, 1.0), "Relay": lib.Relay(),
+        "DeadZone": lib.DeadZone(-1.0, 1.0), "DiscreteIntegrator": lib.DiscreteIntegrator(
+            period=P), "DiscreteDerivative": lib.DiscreteDerivative(period=P),
+        "ZeroOrderHold": lib.ZeroOrderHold(period=P), "UnitDelay": lib.UnitDelay(period=P),
+        "NoisyZeroOrderHold": lib.NoisyZeroOrderHold(period=P, std=0.1),
+        "TransportDelay": lib.TransportDelay(0.03, period=P),
+        "RateLimiter": lib.RateLimiter(1.0, period=P),
+        "DiscreteLTI": lib.DiscreteLTI(control.tf([1.0], [1.0, 1.0]), period=P),
+        "FirstOrderLowPass": lib.FirstOrderLowPass(1.0, period=P),
+        "ButterworthLowPass2": lib.ButterworthLowPass2(1.0, period=P),
+        "PID": lib.PID(1.0, 1.0, 0.1, Tf=0.01, u_min=-1.0, u_max=1.0, period=P),
+        "StateSpace": lib.StateSpace(([[0.0]], [[1.0]], [[1.0]], [[0.0]])),
+        "ODE": lib.ODE(lambda t, x, u: -x + u, [0.0], n_in=1),
+        "FunctionBlock": lib.FunctionBlock(lambda t, a: 2 * a, {"a": 1}, {"b": 1}),
+        "Mux": lib.Mux((1, 2)), "Demux": lib.Demux((1, 2)), "Selector": lib.Selector([1], 2),
+        "LookupTable": lib.LookupTable([0.0, 1.0], [0.0, 2.0]),
+        "Scope": lib.Scope({"a": 1}, period=P), "BouncingBall": lib.BouncingBall(),
+        "HysteresisRelay": lib.HysteresisRelay(),
+    }
+
+
+def test_every_library_block_fuses_or_is_listed_interpreted_only():
+    from blocks.core import NotTraceableError
+    from blocks.library import INTERPRETED_ONLY
+    from blocks.symbolic import check_traceable
+
+    examples = _library_examples()
+    library = {c.__name__ for c in CLASSES if c.__module__.startswith("blocks.library.")}
+    assert set(examples) == library  # every library class has an example, and no other
+    assert set(INTERPRETED_ONLY) <= library
+    for name, block in examples.items():
+        if name in INTERPRETED_ONLY:
+            with pytest.raises(NotTraceableError, match=name):
+                check_traceable(block)
+        else:
+            fns = check_traceable(block)  # raises, naming the block, if it does not trace
+            assert "output" in fns, name

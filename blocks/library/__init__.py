@@ -20,6 +20,17 @@ from .sampling import NoisyZeroOrderHold, TransportDelay, UnitDelay, ZeroOrderHo
 from .scope import Scope, scope_log
 from .sources import Constant, TimeFunction
 
+#: The library blocks with no symbolic form, and why: the compiled mode refuses them by name
+#: (`blocks.core.NotTraceableError`; docs/compiled.md, "What does not fuse"). Every other
+#: library block fuses (tests/test_block_convention.py checks both halves).
+INTERPRETED_ONLY = {
+    "NoisyZeroOrderHold": "its noise is drawn in Python, by NumPy's generator, at each sample",
+    "BouncingBall": "its impacts are state events, located between ticks by the interpreted "
+                    "simulator's zero-crossing search",
+    "HysteresisRelay": "its switchings are state events, located between ticks by the "
+                       "interpreted simulator's zero-crossing search",
+}
+
 __all__ = [
     "Constant", "TimeFunction", "Gain", "Sum", "Product", "Saturation", "Relay", "DeadZone",
     "DiscreteIntegrator", "DiscreteDerivative", "ZeroOrderHold", "UnitDelay", "TransportDelay",

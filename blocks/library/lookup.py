@@ -35,6 +35,10 @@ class LookupTable(Block):
     input) unless an extrapolation mode is chosen: ``"hold"`` keeps the end values,
     ``"linear"`` extends the end segments. Nothing is clipped silently.
 
+    The compiled mode evaluates the same interpolant in closed form (docs/compiled.md); a
+    query the numeric block refuses gives +inf there, and the compiled run stops with a
+    `NonFiniteValueError` naming the table's output and the query's range.
+
     Parameters
     ----------
     breakpoints : array_like (N,)
