@@ -175,13 +175,15 @@ def test_lookup_out_of_range_stops_compiled_run_naming_the_table():
     with pytest.raises(SimulationError, match="'table'") as ie:
         Simulator(build(), progress=False).run(5.0)
     assert isinstance(ie.value.__cause__, LookupRangeError)
-    sim = CompiledSimulator(build(), progress=False, chunk_ticks=64, log=["seen.y"])
+    # the table's output is checked though not logged, and named before the -inf it causes
+    # downstream at the same tick (after.y, logged)
+    sim = CompiledSimulator(build(), progress=False, chunk_ticks=64, log=["seen.y", "after.y"])
     with pytest.raises(NonFiniteValueError,
                        match=r"'table.y' of block 'table' at t=4\.01 s.*outside the table "
                              r"\[0, 4\].*LookupRangeError") as ce:
-        sim.run(5.0)  # the table's output is checked even though only seen.y is logged
+        sim.run(5.0)
     assert ce.value.time == pytest.approx(ie.value.time)
-    assert ce.value.results.names == ["seen.y"]
+    assert sorted(ce.value.results.names) == ["after.y", "seen.y"]
     assert ce.value.results["seen.y"][400, 0] == pytest.approx(4.0)
 
 
