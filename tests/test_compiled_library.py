@@ -57,6 +57,7 @@ def library_diagram() -> Diagram:
                    anti_windup="back_calculation", period=T),
         pid_none=PID(2.0, 20.0, 0.0, u_min=-1.0, u_max=1.0, anti_windup="none", period=T),
         pid_i=PID(0.0, ki=5.0, period=2 * T, x0=0.1),  # no feedthrough: closes a loop
+        pid_pd=PID(1.0, kd=0.02, n=2, period=T),  # unfiltered: the backward difference
         loop=Sum("+-", period=2 * T),
         rate=RateLimiter(5.0, 2.0, period=T, x0=0.5),
         delay=TransportDelay(0.006, period=2 * T, x0=0.7),
@@ -87,6 +88,7 @@ def library_diagram() -> Diagram:
     d.connect("loop.y", "pid_i.e")
     d.connect("edges.y", "both.u1")
     d.connect("both.y", "dz.u", "pick.u", "split.u")
+    d.connect("split.y1", "pid_pd.e")
     d.connect("pick.y", "scope.picked")
     d.connect("qs.y", "queries.u1", "q_in.u1")
     d.connect("inside.y", "q_in.u2")
@@ -118,6 +120,9 @@ def test_pid_limits_and_anti_windup_were_exercised(runs):
     # the three schemes differ only while saturated: clamping, tracking and windup part ways
     assert np.abs(rc["pid_none.u"] - rc["pid_bc.u"]).max() > 0.1
     assert rc["pid_i.u"][0, 0] == 0.1 and np.ptp(rc["pid_i.u"]) > 0.01  # i_0 = x0, then moves
+    e = rc["split.y1"]  # constant [-2, -0.5]: the derivative kicks once, from e_{-1} = 0
+    assert np.array_equal(rc["pid_pd.u"][0], e[0] + 0.02 * e[0] / T)
+    assert np.array_equal(rc["pid_pd.u"][1:], e[1:])
 
 
 def test_rate_limiter_saturated_both_ways(runs):
