@@ -159,14 +159,16 @@ def _port_sizes(block: Block, ports: tuple[Any, ...]) -> list[int]:
 
 
 def check_traceable(block: Block, u0: list[np.ndarray] | None = None,
-                    tunable: Sequence[str] = ()) -> dict[str, ca.Function]:
+                    tunable: Sequence[str] = (), stream: int = 0) -> dict[str, ca.Function]:
     """Build the block's symbolic equations as CasADi Functions of ``(t, x, u1, u2, ...)``.
 
     ``u0``, the block's inputs at tick 0, is handed to `Block.symbolic_state_at` (a block
     whose initial state derives from them); without it `Block.symbolic_state` gives it.
     ``tunable`` names attributes of the block's `Block.tunable` declaration traced as
     symbols: each Function then takes one more input, ``tunable``, their values flattened
-    row by row in that order (`tunable_symbols`).
+    row by row in that order (`tunable_symbols`). ``stream`` > 0: the block's per-firing
+    values (`Block.stream`) are one more input, ``stream``, of that size, seen by the
+    symbolic methods as ``self.stream_value``.
 
     Returns
     -------
@@ -196,22 +198,29 @@ def check_traceable(block: Block, u0: list[np.ndarray] | None = None,
         )
     x0 = block.symbolic_state() if u0 is None else block.symbolic_state_at(u0)
     sizes = [int(np.prod(tunable_shape(block, a))) for a in tunable]
-    p = ca.SX.sym("p", sum(sizes)) if tunable else None
-    with tunable_symbols(block, tunable, p) if tunable else contextlib.nullcontext():
-        return _symbolic_functions(block, x0, p)
+    extra = [("tunable", ca.SX.sym("p", sum(sizes)))] if tunable else []
+    if stream:
+        extra.append(("stream", ca.SX.sym("w", stream)))
+        block.stream_value = extra[-1][1]
+    try:
+        with tunable_symbols(block, tunable, extra[0][1]) if tunable else \
+                contextlib.nullcontext():
+            return _symbolic_functions(block, x0, extra)
+    finally:
+        if stream:
+            del block.stream_value
 
 
-def _symbolic_functions(block: Block, x0: np.ndarray | None, tp: Any
+def _symbolic_functions(block: Block, x0: np.ndarray | None, extra: list[tuple[str, Any]]
                         ) -> dict[str, ca.Function]:
-    """`check_traceable`'s Functions, the tunable symbol ``tp`` (or None) a last input."""
+    """`check_traceable`'s Functions, the ``extra`` (name, symbol) pairs last inputs."""
     t = ca.SX.sym("t")
     x = None if x0 is None else ca.SX.sym("x", x0.size)
     us = [ca.SX.sym(f"u_{p.name}", n) for p, n in zip(block.inputs,
                                                       _port_sizes(block, block.inputs),
                                                       strict=True)]
-    args = [t, ca.SX(0, 1) if x is None else x, *us] + ([] if tp is None else [tp])
-    names = ["t", "state", *[f"in_{p.name}" for p in block.inputs]] + (
-        [] if tp is None else ["tunable"])
+    args = [t, ca.SX(0, 1) if x is None else x, *us] + [sym for _, sym in extra]
+    names = ["t", "state", *[f"in_{p.name}" for p in block.inputs]] + [n for n, _ in extra]
     out: dict[str, ca.Function] = {}
     if block.outputs:
         ys = block.symbolic_output(t, x, us)

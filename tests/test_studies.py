@@ -105,6 +105,32 @@ def test_noisy_sensor_is_seeded_and_restarts_each_run():
         NoisyZeroOrderHold(2, period=0.01, std=-1.0)
 
 
+def test_noisy_sensor_compiled_draws_the_same_noise():
+    """Compiled, the noise is a stream drawn from the seed at each run: the interpreted
+    numbers exactly, for two sensors at two periods, across chunks and a new seed."""
+    from blocks import TimeFunction
+    from blocks.core import NotTraceableError
+    from blocks.symbolic import check_traceable
+    from diagrams import Diagram, Simulator
+    from diagrams.compiled import CompiledSimulator
+
+    d = Diagram("s")
+    d.add(src=TimeFunction(lambda t: [np.sin(t), 0.0], n=2),
+          fast=NoisyZeroOrderHold(2, period=0.01, std=[0.1, 0.01], seed=5),
+          slow=NoisyZeroOrderHold(2, period=0.03, std=0.2, seed=9))
+    d.connect("src.y", "fast.u")
+    d.connect("fast.y", "slow.u")
+    sim = CompiledSimulator(d, progress=False, chunk_ticks=50)
+    for seed in (5, 6):
+        d.blocks["fast"].seed = seed
+        got, want = sim.run(2.0), Simulator(d, progress=False).run(2.0)
+        for n in want.names:
+            np.testing.assert_array_equal(got[n], want[n])
+        assert np.abs(got["fast.y"] - got["src.y"]).max() > 0.1  # noise there
+    with pytest.raises(NotTraceableError, match="'fast'.*stream"):
+        check_traceable(d.blocks["fast"])
+
+
 # ------------------------------------------------------------------------------ the studies
 def test_gain_study_point_equals_a_fresh_build_of_its_parameters():
     """The study sets the amplitudes on a diagram built once; same run as building anew."""
@@ -113,13 +139,69 @@ def test_gain_study_point_equals_a_fresh_build_of_its_parameters():
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        study = GainStudy(t_max=0.8)
+        study = GainStudy(t_max=0.8, mode="interpreted")
         study({"u_SMp": 0.05, "u_SMb": 50.0}, 0)  # another point first, on the same diagram
         got = study({"u_SMp": 0.3, "u_SMb": 2.0}, 0)
         ref = run_case_study(Section7Params(u_SMp=0.3, u_SMb=2.0), t_max=0.8, cache=False)
     mine = {k: v for k, v in got.summary.items() if k != "study"}
     assert json.dumps(mine, default=str) == json.dumps(ref.summary, default=str)
     np.testing.assert_array_equal(got.results["robot.q"], ref.results["robot.q"])
+
+
+def _metrics_close(a, b, tol=1e-9):
+    """Two sweep tables with the same points: every metric column equal to ``tol``
+    (relative; NaN where the other is NaN)."""
+    assert list(a.point) == list(b.point) and (a.status == "ok").all() and (
+        b.status == "ok").all()
+    cols = [c for c in a.columns if c.startswith(("study.", "tracking_error", "t_finish"))]
+    assert len(cols) >= 5
+    for c in cols:
+        x, y = a[c].to_numpy(float), b[c].to_numpy(float)
+        assert np.array_equal(np.isnan(x), np.isnan(y)), c
+        ok = ~np.isnan(x)
+        assert (np.abs(x[ok] - y[ok]) <= tol * np.maximum(1e-300, np.abs(y[ok]))).all(), c
+
+
+@pytest.mark.parametrize("target, grid, fixed", [
+    ("GainStudy", {"u_SMp": [0.1, 0.3], "u_SMb": [2.0, 20.0]}, {}),
+    ("RobustnessStudy", {"payload_mass": [0.0, 0.8], "coulomb_scale": [1.0, 1.6]},
+     {"noise_q": 2e-4, "noise_qd": 2e-3}),
+])
+def test_studies_compiled_give_the_interpreted_table(tmp_path, target, grid, fixed):
+    """The studies run compiled (tunable amplitudes / plant theta, noise as a seeded stream):
+    the same table as the interpreted runs, every metric to 1e-9, on 1.5 s runs (the PCA and
+    RRS constraints are active from 0.45 s). In some perturbed runs three RRS constraints get
+    active by 1.5 s, beyond the compiled bound's closed forms: those points ran interpreted,
+    and say so."""
+    from diagrams.sweep import SweepSpec
+
+    metrics = ["t_finish", "tracking_error_after.max", "tracking_error_after.rms",
+               "study.max_violation_pca", "study.max_violation_rrs", "study.u_plus_pca",
+               "study.u_plus_rrs", "study.bounds_held",
+               "study.chattering_pca_total_variation_per_s",
+               "study.chattering_rrs_total_variation_per_s",
+               "study.chattering_rrs_switching_per_s", "study.compiled"]
+    tables = {}
+    for mode in ("compiled", "interpreted"):
+        spec = SweepSpec(f"diagrams.cases.section7.studies:{target}", grid=grid,
+                         fixed={"t_max": 1.5, "mode": mode, **fixed}, metrics=metrics,
+                         seed=7)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            run_sweep(spec, tmp_path / mode, workers=0, progress=False)
+        tables[mode] = read_table(tmp_path / mode)
+    comp, interp = tables["compiled"], tables["interpreted"]
+    assert (interp["study.compiled"] == 0).all()
+    fell_back = comp["study.compiled"] == 0
+    if target == "GainStudy":
+        assert not fell_back.any()
+    else:  # the points whose bound went beyond the closed forms ran interpreted
+        said = comp.warnings.str.contains("this point ran interpreted")
+        assert list(said) == list(fell_back) and 0 < fell_back.sum() < len(comp)
+    _metrics_close(comp.drop(columns="study.compiled"), interp.drop(columns="study.compiled"))
+    varied = ["tracking_error_after.max", "study.chattering_rrs_total_variation_per_s"]
+    assert tables["compiled"][varied].nunique().min() > 1  # the points differ
+    assert list(tables["compiled"].seed) == list(tables["interpreted"].seed)
 
 
 def test_gain_study_example_reduced(tmp_path):

@@ -8,7 +8,16 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ..core import Block, Input, Output, ParameterError, as_period, check_broadcast, check_size
+from ..core import (
+    Block,
+    Input,
+    NotTraceableError,
+    Output,
+    ParameterError,
+    as_period,
+    check_broadcast,
+    check_size,
+)
 from ._state import StateOutput
 
 __all__ = ["ZeroOrderHold", "NoisyZeroOrderHold", "UnitDelay", "TransportDelay"]
@@ -54,7 +63,10 @@ class NoisyZeroOrderHold(ZeroOrderHold):
 
     Notes
     -----
-    Interpreted only: it has no symbolic form (the compiled mode refuses it by name).
+    In the compiled mode the noise is a stream (`blocks.core.Block.stream`): the run's draws
+    are made from ``seed`` before it starts, the same numbers in the same order as the
+    numeric block draws them (one ``standard_normal(n)`` per sample), and sample k reads row
+    k. So a seed gives the same run in both modes.
     """
 
     def __init__(self, n: int = 1, *, period: Any, std: Any = 0.0, seed: int = 0) -> None:
@@ -89,7 +101,22 @@ class NoisyZeroOrderHold(ZeroOrderHold):
             self._e = self.std * self._rng.standard_normal(self.n)
         return u[0] + self._e
 
-    symbolic_output = Block.symbolic_output  # noise has no symbolic form: refused by name
+    def stream(self, count: int) -> np.ndarray:
+        """The noise of the first ``count`` samples, shape (count, n): e_k = std · N(0, 1)
+        from ``default_rng(seed)``, as `output` draws them (NumPy fills the array in the same
+        order as ``count`` calls of ``standard_normal(n)``)."""
+        return self.std * np.random.default_rng(self._seed).standard_normal((count, self.n))
+
+    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
+        """u + e_k, e_k this sample's row of the stream (``stream_value``, set by the
+        compiled mode while tracing)."""
+        e = getattr(self, "stream_value", None)
+        if e is None:
+            raise NotTraceableError(
+                f"block {self.name!r} (NoisyZeroOrderHold): its noise is a stream "
+                "(Block.stream) that only the compiled mode feeds; trace it with "
+                "check_traceable(block, stream=n)")
+        return u[0] + e
 
 
 class UnitDelay(StateOutput, Block):

@@ -101,10 +101,20 @@ class PerturbedRobotPlant(RobotPlant):
     viscous_scale, coulomb_scale : float
         s_v, s_c (>= 0): 1 is the chain's friction.
 
+    Attributes
+    ----------
+    theta : ndarray (12,)
+        The perturbation as the compiled function's parameter vector ``[m, c (3), I_c (6:
+        Ixx Iyy Izz Ixy Iyz Ixz), s_v, s_c]``; tunable (`blocks.core.Block.tunable`).
+
     Notes
     -----
-    `set_perturbation` changes any of them between runs without rebuilding anything.
+    `set_perturbation` changes any of them between runs without rebuilding anything; the
+    compiled mode (`CompiledSimulator(..., tunable=["robot.theta"])`) reads ``theta`` at each
+    run the same way.
     """
+
+    tunable = ("theta",)
 
     def __init__(self, chain: SerialChain, q0: Sequence[float] | np.ndarray | None = None,
                  qd0: Sequence[float] | np.ndarray | None = None, *,
@@ -116,7 +126,7 @@ class PerturbedRobotPlant(RobotPlant):
         self._motor_inertia = motor_inertia
         super().__init__(chain, q0, qd0, friction=friction, motor_inertia=motor_inertia,
                          native=native)
-        self._theta = self._f.args[2]
+        self._theta = self.theta = self._f.args[2]  # the numeric function's own input buffer
         self.set_perturbation(payload_mass=payload_mass, payload_com=payload_com,
                               payload_inertia=payload_inertia, viscous_scale=viscous_scale,
                               coulomb_scale=coulomb_scale)
@@ -124,6 +134,15 @@ class PerturbedRobotPlant(RobotPlant):
     def _xdot_function(self, chain: SerialChain, friction: bool | None,
                        motor_inertia: bool | None) -> ca.Function:
         return perturbed_xdot(chain, friction=self._friction, motor_inertia=motor_inertia)
+
+    def derivative(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
+        if self.theta is not self._theta:  # a new array assigned to ``theta``
+            self._theta[...] = self.theta
+        return super().derivative(t, x, u)
+
+    def symbolic_derivative(self, t: Any, x: Any, u: list[Any]) -> Any:
+        """The perturbed dynamics as expressions of ``theta`` (a symbol when tunable)."""
+        return self._f(x, u[0], self.theta)
 
     def set_perturbation(self, **values: Any) -> None:
         """Set ``payload_mass``, ``payload_com``, ``payload_inertia``, ``viscous_scale`` or
@@ -133,7 +152,7 @@ class PerturbedRobotPlant(RobotPlant):
                                         "viscous_scale", "coulomb_scale"})
         if unknown:
             raise ParameterError(f"{who}: unknown parameter(s) {unknown}")
-        th = self._theta.copy()
+        th = np.asarray(self.theta, dtype=float).copy()
         for name, idx in (("payload_mass", 0), ("viscous_scale", 10), ("coulomb_scale", 11)):
             if name in values:
                 v = values[name]
@@ -154,5 +173,6 @@ class PerturbedRobotPlant(RobotPlant):
                                      f"semi-definite, got {Ic.tolist()}")
             th[4:10] = [Ic[0, 0], Ic[1, 1], Ic[2, 2], Ic[0, 1], Ic[1, 2], Ic[0, 2]]
         self._theta[...] = th
+        self.theta = self._theta
         self.payload_mass, self.viscous_scale, self.coulomb_scale = th[0], th[10], th[11]
         self.payload_com, self.payload_inertia = th[1:4].copy(), th[4:10].copy()

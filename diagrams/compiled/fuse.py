@@ -113,6 +113,12 @@ class Layout:
         The parameter vector's layout; `tunable_values` reads the attributes' values now.
     n_tunable : int
         Size of the parameter vector ``P`` (0 when nothing is tunable).
+    streams : dict
+        Block index -> ``(offset, m, firings)`` of the blocks with per-firing values
+        (`blocks.core.Block.stream`) in one hyperperiod's stream vector ``W``: firing ``j``
+        of the hyperperiod reads ``W[offset + j m : offset + (j + 1) m]``.
+    n_stream : int
+        Size of ``W`` per hyperperiod (0 when no block has a stream).
     """
 
     def __init__(self, sim: Any, tick0: Callable[[], list[np.ndarray]] | None = None,
@@ -131,12 +137,15 @@ class Layout:
         self.sizes: dict[int, int] = {}
         self._at = {e.bi: type(e.block).symbolic_state_at is not Block.symbolic_state_at
                     for e in self.entries}
+        self.streams = _stream_layout(self.entries, self.hyper)
+        self.n_stream = sum(m * f for _, m, f in self.streams.values())
         x0s = self.initial_states(tick0)
         for e in self.entries:
             mine = [t for t in self.tunable if t.block == e.name]
             if mine:
                 self.params[e.bi] = (mine[0].offset, sum(t.size for t in mine))
-            self.fns[e.bi] = _block_functions(e, self._u0.get(e.bi), [t.attr for t in mine])
+            self.fns[e.bi] = _block_functions(e, self._u0.get(e.bi), [t.attr for t in mine],
+                                              self.streams.get(e.bi, (0, 0))[1])
             for j, p in enumerate(e.block.outputs):
                 self.sizes[e.o0 + j] = int(np.prod(e.block.port_shape(p)))
         n = 1
@@ -206,16 +215,33 @@ class Layout:
         return per_tick * self.hyper * (4 if self.cont else 1) <= INLINE_MAX_INSTRUCTIONS
 
 
-def _block_functions(e: Any, u0: list[np.ndarray] | None, tunable: list[str]
+def _stream_layout(entries: list[Any], hyper: int) -> dict[int, tuple[int, int, int]]:
+    """`Layout.streams`: where each streaming block's values of one hyperperiod sit."""
+    out: dict[int, tuple[int, int, int]] = {}
+    at = 0
+    for e in entries:
+        if type(e.block).stream is Block.stream:
+            continue
+        if e.block.is_continuous:
+            raise NotTraceableError(f"block {e.name!r} ({type(e.block).__name__}): a stream "
+                                    "(Block.stream) needs a discrete block")
+        m = int(np.asarray(e.block.stream(1)).shape[1])
+        firings = hyper // e.stride
+        out[e.bi] = (at, m, firings)
+        at += m * firings
+    return out
+
+
+def _block_functions(e: Any, u0: list[np.ndarray] | None, tunable: list[str], stream: int
                      ) -> dict[str, ca.Function]:
-    """The block's symbolic Functions (its ``tunable`` attributes a last input), with its
-    feedthrough declarations checked."""
+    """The block's symbolic Functions (its ``tunable`` attributes, then its ``stream`` values,
+    last inputs), with its feedthrough declarations checked."""
     if e.block.has_events:
         raise NotTraceableError(
             f"block {e.name!r} ({type(e.block).__name__}) has events (zero crossings, time or "
             "step events), which the compiled mode does not locate; run it in Simulator"
         )
-    fns = check_traceable(e.block, u0, tunable)
+    fns = check_traceable(e.block, u0, tunable, stream)
     out = fns.get("output")
     if out is not None and e.block.inputs:
         ins = [f"in_{p.name}" for p in e.block.inputs]
@@ -239,8 +265,9 @@ def _stage_entries(entries: list[Any], cont: dict[int, tuple[int, int]]) -> list
 class _Tick:
     """Builds one tick pattern's expressions on an MX vector ``S``."""
 
-    def __init__(self, lay: Layout, S: ca.MX, P: ca.MX) -> None:
-        self.lay, self.S, self.P = lay, S, P
+    def __init__(self, lay: Layout, S: ca.MX, P: ca.MX, W: ca.MX) -> None:
+        self.lay, self.S, self.P, self.W = lay, S, P, W
+        self.w_at: dict[int, int] = {}  # streaming block -> its values' offset in W
         base = lay.base
         self.num, self.den = float(base.numerator), float(base.denominator)
         self.vals: dict[int, Any] = {s: S[a:a + n] for s, (a, n) in lay.held.items()}
@@ -256,6 +283,9 @@ class _Tick:
         if e.bi in self.lay.params:
             a, n = self.lay.params[e.bi]
             args.append(self.P[a:a + n])
+        if e.bi in self.w_at:
+            m = self.lay.streams[e.bi][1]
+            args.append(self.W[self.w_at[e.bi]:self.w_at[e.bi] + m])
         return fn.call(args)
 
     def outputs(self, e: Any, t: Any, x: Any) -> None:
@@ -278,6 +308,10 @@ class _Tick:
         k = S[0]
         t = k * self.num / self.den
         due = [e for e in lay.entries if e.block.is_continuous or e.stride in key]
+        at = 0
+        for e in due:  # the due streaming blocks' values, in evaluation order
+            if e.bi in lay.streams:
+                self.w_at[e.bi], at = at, at + lay.streams[e.bi][1]
         for e in due:
             if e.no:
                 self.outputs(e, t, self.x.get(e.bi))
@@ -333,9 +367,10 @@ def symbolic_predicate(block_name: str, pred: Callable[[np.ndarray], Any], n: in
 
 def hyperperiod_function(lay: Layout, log: list[int], stop_slot: int | None,
                          stop_fn: ca.Function | None) -> ca.Function:
-    """``(S, P) -> (S after one hyperperiod, stop flag per tick, one matrix per logged slot)``.
+    """``(S, P, W) -> (S after one hyperperiod, stop flag per tick, one matrix per logged slot)``.
 
-    ``P`` is the tunable parameter vector (`Layout.tunable`; empty when none).
+    ``P`` is the tunable parameter vector (`Layout.tunable`; empty when none), ``W`` the
+    hyperperiod's stream values (`Layout.streams`; empty when none).
 
     Each logged slot's matrix has one column per firing of its block in the hyperperiod.
     """
@@ -344,6 +379,7 @@ def hyperperiod_function(lay: Layout, log: list[int], stop_slot: int | None,
     strides = sorted({e.stride for e in lay.entries})
     S = ca.MX.sym("S", lay.size)
     P = ca.MX.sym("P", lay.n_tunable)
+    W = ca.MX.sym("W", lay.n_stream)
     cur = S
     flags = []
     cols: dict[int, list[Any]] = {s: [] for s in log}
@@ -351,15 +387,19 @@ def hyperperiod_function(lay: Layout, log: list[int], stop_slot: int | None,
         key = tuple(s for s in strides if k % s == 0)
         if key not in patterns:
             Sp, Pp = ca.MX.sym("S", lay.size), ca.MX.sym("P", lay.n_tunable)
-            outs = _Tick(lay, Sp, Pp).build(key, log, stop)
-            fn = ca.Function(f"tick{len(patterns)}", [Sp, Pp], outs)
+            Wp = ca.MX.sym("W", sum(m for bi, (_, m, _) in lay.streams.items()
+                                    if lay.entries[bi].stride in key))
+            outs = _Tick(lay, Sp, Pp, Wp).build(key, log, stop)
+            fn = ca.Function(f"tick{len(patterns)}", [Sp, Pp, Wp], outs)
             patterns[key] = fn.expand() if lay.inline() else fn
-        res = patterns[key].call([cur, P])
+        w = [W[a + (k // lay.entries[bi].stride) * m:a + (k // lay.entries[bi].stride + 1) * m]
+             for bi, (a, m, _) in lay.streams.items() if lay.entries[bi].stride in key]
+        res = patterns[key].call([cur, P, ca.vertcat(*w) if w else ca.MX(0, 1)])
         cur, flags = res[0], flags + [res[1]]
         due_logged = [s for s in log if _owner(lay, s).stride in key
                       or _owner(lay, s).block.is_continuous]
         for s, v in zip(due_logged, res[2:], strict=True):
             cols[s].append(v)
     outs = [cur, ca.horzcat(*flags)] + [ca.densify(ca.horzcat(*cols[s])) for s in log]
-    fn = ca.Function("hyper", [S, P], outs)
+    fn = ca.Function("hyper", [S, P, W], outs)
     return fn.expand() if lay.inline() else fn

@@ -109,12 +109,14 @@ class CompiledSimulator:
         """Every output slot's value at tick 0, from one interpreted tick (what a block whose
         initial state derives from its first inputs needs, `Block.symbolic_state_at`).
 
-        Memoised by what it can depend on between runs: the tunable values and the other
-        blocks' initial states (e.g. a plant's q0)."""
+        Memoised by what it can depend on between runs: the tunable values, the other
+        blocks' initial states (e.g. a plant's q0) and the streams' first values."""
         blocks = {e.name: e.block for e in self._sim.entries}
         parts = [getattr(blocks[t.block], t.attr) for t in self._tunable]
         parts += [e.block.symbolic_state() for e in self._sim.entries
                   if type(e.block).symbolic_state_at is Block.symbolic_state_at]
+        parts += [e.block.stream(1) for e in self._sim.entries  # e.g. a noise seed
+                  if type(e.block).stream is not Block.stream]
         key = b"".join(np.asarray(v, float).tobytes() for v in parts if v is not None)
         if key not in self._tick0_memo:
             if self._first is None:
@@ -163,7 +165,7 @@ class CompiledSimulator:
             if extra is not None and extra not in log:
                 log.append(extra)
         hyper = hyperperiod_function(self.layout, log, stop_slot, stop_fn)
-        chunk = _chunk_function(hyper, self.layout.size, self.layout.n_tunable, self._n_hyper)
+        chunk = _chunk_function(hyper, self.layout, self._n_hyper)
         key = chunk.serialize()
         if key not in self._chunks:
             t1 = _time.perf_counter()
@@ -195,12 +197,13 @@ class CompiledSimulator:
                                                       else f"until {until[0]}")
 
 
-def _chunk_function(hyper: ca.Function, n_state: int, n_tunable: int, n_hyper: int
-                    ) -> ca.Function:
-    """``(S, P) -> outputs of n_hyper hyperperiods`` (S carried, the same P in each)."""
+def _chunk_function(hyper: ca.Function, lay: Layout, n_hyper: int) -> ca.Function:
+    """``(S, P, W) -> outputs of n_hyper hyperperiods``: S carried, the same P in each, one
+    column of W (the stream values) per hyperperiod."""
     acc = hyper.mapaccum("acc", n_hyper)
-    S, P = ca.MX.sym("S", n_state), ca.MX.sym("P", n_tunable)
-    return ca.Function("chunk", [S, P], acc.call([S, ca.repmat(P, 1, n_hyper)]))
+    S, P = ca.MX.sym("S", lay.size), ca.MX.sym("P", lay.n_tunable)
+    W = ca.MX.sym("W", lay.n_stream, n_hyper)
+    return ca.Function("chunk", [S, P, W], acc.call([S, ca.repmat(P, 1, n_hyper), W]))
 
 
 class _Run:
@@ -224,10 +227,13 @@ class _Run:
         start = _time.perf_counter()
         S, P = sim.start_vectors()
         fn.args[1][:] = P
+        streams = self._streams()
         k0, reason, last = 0, "t_end", self.k_end
         try:
             while k0 <= self.k_end:
                 fn.args[0][:] = S
+                if streams is not None:
+                    fn.args[2][:] = streams[k0 // self.ticks_per_call]
                 fn.trigger()
                 S = fn.res[0][:, -1].copy()
                 stop = self._stop_tick(k0)
@@ -250,6 +256,24 @@ class _Run:
         res = self._results(last + 1, _time.perf_counter() - start, reason)
         summarize_blocks(sim._sim.entries, res)
         return res
+
+    def _streams(self) -> np.ndarray | None:
+        """Row c: the stream input of call c (each streaming block's values, `Block.stream`,
+        drawn for the whole run; column-major, one column per hyperperiod)."""
+        lay = self.sim.layout
+        if not lay.streams:
+            return None
+        calls = self.k_end // self.ticks_per_call + 1
+        n_hyper = self.chunk.n_hyper
+        parts = []
+        for bi, (_, m, firings) in lay.streams.items():
+            count = calls * n_hyper * firings
+            vals = np.asarray(lay.entries[bi].block.stream(count), dtype=float)
+            if vals.shape != (count, m):
+                raise DiagramError(f"block {lay.entries[bi].name!r}: stream({count}) has shape "
+                                   f"{vals.shape}, expected {(count, m)}")
+            parts.append(vals.reshape(calls, n_hyper, firings * m))
+        return np.concatenate(parts, axis=2).reshape(calls, -1)
 
     def _stop_tick(self, k0: int) -> int | None:
         """The first tick of this chunk where ``until`` holds, or None."""

@@ -8,18 +8,26 @@ algorithm period T_s (one diagram per T_s); `RobustnessStudy` perturbs the plant
 link 6, friction, sensor noise, initial joint error) while the controller keeps the nominal
 model. Both return the run's `CaseStudy` with a ``study`` section added to its summary: the
 numbers the studies plot (`study_numbers`).
+
+Both run compiled by default (``mode="compiled"``, docs/compiled.md): what a point changes is
+a tunable parameter of the compiled diagram (the amplitudes; the plant's perturbation
+``theta``), an initial state (q0) or a stream (the sensor noise drawn from the seed), so one
+compiled diagram serves every point. ``mode="interpreted"`` runs `diagrams.Simulator`.
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
 from blocks import NoisyZeroOrderHold
-from blocks.core import check_positive, check_vector
+from blocks.core import check_choice, check_positive, check_vector
 from blocks.robot import PerturbedRobotPlant
+from diagrams.compiled import CompiledSimulator
+from diagrams.errors import NonFiniteValueError
 from diagrams.fig1 import Fig1Model, build_fig1
 from diagrams.fig1.analysis import SIGNALS
 from diagrams.fig1.case import CaseStudy
@@ -36,14 +44,18 @@ def chattering(res: Any, box: str) -> dict[str, float]:
 
     ``total_variation_per_s``: total variation of the filtered signal f_PC / f_RR per second;
     ``switching_per_s``: ticks at which the discontinuous u_PC / u_RR (eqs 20 and 28)
-    changes, per second. Both over the whole run.
+    changes, per second. Both over the whole run. A change below 1e-9 of u's largest
+    magnitude is roundoff, not a switch (the compiled mode recomputes the RRS action at every
+    tick from inputs equal to ~1e-17, where the interpreted law reuses it).
     """
     f, u = res[SIGNALS[f"f_{box}"]], res[SIGNALS[f"u_{box}"]]
     t = res.time(SIGNALS[f"f_{box}"])
     span = float(t[-1] - t[0]) if len(t) > 1 else 1.0
+    step = np.abs(np.diff(u, axis=0))
+    scale = float(np.abs(u).max()) if u.size else 0.0
     return {"total_variation_per_s": float(np.linalg.norm(np.diff(f, axis=0), axis=1).sum())
             / span,
-            "switching_per_s": float((np.diff(u, axis=0) != 0).any(axis=1).sum()) / span}
+            "switching_per_s": float((step > 1e-9 * scale).any(axis=1).sum()) / span}
 
 
 def study_numbers(case: CaseStudy) -> dict[str, Any]:
@@ -71,12 +83,59 @@ def study_numbers(case: CaseStudy) -> dict[str, Any]:
     return out
 
 
-def run_model(model: Fig1Model, sim: Simulator, t_max: float, plant: str) -> CaseStudy:
-    """Run ``sim`` (the simulator of ``model.diagram``, built once) until λ reaches
+#: The studies' run modes.
+MODES = ("compiled", "interpreted")
+
+
+class _LamReached:
+    """The ``until`` condition λ >= λ_end (one object per diagram: the compiled simulator
+    memoises its chunk function by the condition it was built for)."""
+
+    def __init__(self, lam_end: float) -> None:
+        self.lam_end = lam_end
+
+    def __call__(self, v: Any) -> Any:
+        return v[0] >= self.lam_end
+
+
+class StudySimulator:
+    """The simulator of one study diagram, built once, and the ``until`` it runs to.
+
+    Compiled (`CompiledSimulator` with ``tunable`` as tunable parameters) or interpreted.
+    A compiled run that stops on a non-finite u+ ``bound`` (more than two active constraints,
+    beyond the compiled closed forms, docs/compiled.md) is run again interpreted, with a
+    `RuntimeWarning` (recorded in the sweep table's ``warnings``): the point's numbers are
+    the interpreted ones either way, and ``summary["study"]["compiled"]`` says which ran.
+    """
+
+    def __init__(self, model: Fig1Model, mode: str, tunable: list[str]) -> None:
+        self.diagram = model.diagram
+        self.sim: Any = (CompiledSimulator(model.diagram, progress=False, tunable=tunable)
+                         if mode == "compiled" else Simulator(model.diagram, progress=False))
+        self.until = ("lam.lam", _LamReached(model.lam_end))
+        self._interpreted: Simulator | None = None
+
+    def run(self, t_max: float) -> Any:
+        """Run to λ_end or ``t_max``; the `Results`."""
+        lam_end = self.until[1].lam_end
+        progress = ("lam.lam", lambda v: v[0] / lam_end)
+        try:
+            return self.sim.run(t_max, until=self.until, progress_of=progress)
+        except NonFiniteValueError as exc:
+            if not (isinstance(self.sim, CompiledSimulator) and ".law.bound'" in str(exc)):
+                raise
+            warnings.warn(f"{exc}: more active constraints than the compiled u+ bound's "
+                          "closed forms; this point ran interpreted", RuntimeWarning,
+                          stacklevel=2)
+        if self._interpreted is None:
+            self._interpreted = Simulator(self.diagram, progress=False)
+        return self._interpreted.run(t_max, until=self.until, progress_of=progress)
+
+
+def run_model(model: Fig1Model, sim: StudySimulator, t_max: float, plant: str) -> CaseStudy:
+    """Run ``sim`` (the `StudySimulator` of ``model.diagram``, built once) until λ reaches
     ``model.lam_end`` or ``t_max``, and analyse it as `run_case_study` does."""
-    lam_end = model.lam_end
-    res = sim.run(t_max, until=("lam.lam", lambda v: v[0] >= lam_end),
-                  progress_of=("lam.lam", lambda v: v[0] / lam_end))
+    res = sim.run(t_max)
     res.metadata["params"] = model.params.to_dict()
     res.metadata["plant"] = plant
     case = CaseStudy(model, res)
@@ -87,8 +146,9 @@ def run_model(model: Fig1Model, sim: Simulator, t_max: float, plant: str) -> Cas
 class _Section7Target:
     """Shared: the Section 7 models, built once from the fixed parameters."""
 
-    def __init__(self, t_max: float = 60.0, **fixed: Any) -> None:
+    def __init__(self, t_max: float = 60.0, mode: str = "compiled", **fixed: Any) -> None:
         self.t_max = check_positive(type(self).__name__, "t_max", t_max)
+        self.mode = check_choice(type(self).__name__, "mode", mode, MODES)
         self.base = Section7Params(**fixed).validate()
         self.task, self.pca_set, self.rrs_set = section7_models(self.base)
 
@@ -99,6 +159,8 @@ class _Section7Target:
 
     def _finish(self, case: CaseStudy) -> CaseStudy:
         case.summary["study"] = study_numbers(case)
+        case.summary["study"]["compiled"] = float(case.results.metadata.get("mode")
+                                                  == "compiled")
         return case
 
 
@@ -109,19 +171,22 @@ class GainStudy(_Section7Target):
     ----------
     t_max : float
         Stop each run here if λ has not reached 2π, s (a small value for short test sweeps).
+    mode : {"compiled", "interpreted"}
+        Compiled: one compiled diagram per T_s, the amplitudes its tunable parameters.
     **fixed
         Any other `Section7Params` field, the same for every point.
     """
 
-    def __init__(self, t_max: float = 60.0, **fixed: Any) -> None:
-        super().__init__(t_max, **fixed)
-        self._models: dict[float, tuple[Fig1Model, Simulator]] = {}
+    def __init__(self, t_max: float = 60.0, mode: str = "compiled", **fixed: Any) -> None:
+        super().__init__(t_max, mode, **fixed)
+        self._models: dict[float, tuple[Fig1Model, Any]] = {}
 
     def __call__(self, params: dict[str, Any], seed: int) -> CaseStudy:
         p = replace(self.base, **params).validate()
         if p.T_s not in self._models:  # the period shapes the diagram: one per T_s
             model = self._build(p)
-            self._models[p.T_s] = (model, Simulator(model.diagram, progress=False))
+            self._models[p.T_s] = (model, StudySimulator(
+                model, self.mode, ["pca.law.amplitude", "rrs.law.amplitude"]))
         model, sim = self._models[p.T_s]
         blocks = model.diagram.blocks
         blocks["pca"].blocks["law"].set_amplitude(p.u_SMp)
@@ -134,8 +199,9 @@ class RobustnessStudy(_Section7Target):
 
     Parameters
     ----------
-    t_max : float
-        As for `GainStudy`.
+    t_max, mode : float, str
+        As for `GainStudy`; compiled, the plant's ``theta`` is a tunable parameter and the
+        sensor noise a stream drawn from the seed (the same numbers as interpreted).
     noise_q, noise_qd : float
         Standard deviation of the white noise on the sampled q (rad) and q̇ (rad/s).
     **fixed
@@ -148,8 +214,8 @@ class RobustnessStudy(_Section7Target):
     """
 
     def __init__(self, t_max: float = 60.0, noise_q: float = 0.0, noise_qd: float = 0.0,
-                 **fixed: Any) -> None:
-        super().__init__(t_max, **fixed)
+                 mode: str = "compiled", **fixed: Any) -> None:
+        super().__init__(t_max, mode, **fixed)
         chain = self.task.chain
         self.q0 = np.concatenate([np.asarray(self.base.q0, float), [0.0]])
         self.plant = PerturbedRobotPlant(chain, self.q0)
@@ -160,7 +226,7 @@ class RobustnessStudy(_Section7Target):
                         NoisyZeroOrderHold(chain.n, period=TR, std=noise_qd))
         d.replace("sensor_q", self.sensors[0])
         d.replace("sensor_qd", self.sensors[1])
-        self.sim = Simulator(d, progress=False)
+        self.sim = StudySimulator(self.model, self.mode, ["robot.theta"])
 
     def __call__(self, params: dict[str, Any], seed: int) -> CaseStudy:
         unknown = sorted(set(params) - {"payload_mass", "payload_com_z", "payload_radius",
