@@ -300,16 +300,6 @@ class Block:
             "(symbolic_derivative); the compiled mode cannot fuse it"
         )
 
-    def stream(self, count: int) -> np.ndarray | None:
-        """Values a discrete block draws once per firing (sensor noise), for the compiled mode.
-
-        Returns the values of the first ``count`` firings, shape ``(count, m)``: the very
-        numbers the numeric methods use at those firings. The compiled mode draws them at the
-        start of each run and, while tracing, sets ``self.stream_value`` to a symbol of the
-        firing's ``m`` values, which the symbolic methods read. Default: None (no stream).
-        """
-        return None
-
     def finalize(self, x: Any) -> None:
         """Called once when a run ends, on success or failure: free external resources."""
 

@@ -21,7 +21,7 @@ import numpy as np
 from .core import Block, NotTraceableError, ParameterError
 
 __all__ = ["column", "traced", "check_traceable", "SYMBOLIC_TYPES", "tunable_shape",
-           "tunable_value", "tunable_symbols"]
+           "tunable_value", "tunable_symbols", "has_stream"]
 
 #: CasADi symbolic types a symbolic method may receive.
 SYMBOLIC_TYPES = (ca.SX, ca.MX)
@@ -91,6 +91,16 @@ def _refuse_nan_constants(block: Block, what: str, fn: ca.Function) -> None:
                 "a NaN constant: a CasADi symbol was converted to a float (math.sin, float(), "
                 "...); use NumPy or CasADi functions (np.sin, ca.sin)"
             )
+
+
+def has_stream(block: Block) -> bool:
+    """True when ``block`` draws values once per firing (sensor noise) that the compiled mode
+    feeds it: it defines ``symbolic_stream(count) -> ndarray (count, m)``, the values of its
+    first ``count`` firings, the very numbers its numeric methods use. The compiled mode
+    draws them at the start of each run and, while tracing, sets ``block.stream_value`` to a
+    symbol of one firing's ``m`` values, which its symbolic methods read
+    (docs/compiled.md, "Streams")."""
+    return callable(getattr(block, "symbolic_stream", None))
 
 
 def tunable_shape(block: Block, attr: str) -> tuple[int, ...]:
@@ -167,7 +177,7 @@ def check_traceable(block: Block, u0: list[np.ndarray] | None = None,
     ``tunable`` names attributes of the block's `Block.tunable` declaration traced as
     symbols: each Function then takes one more input, ``tunable``, their values flattened
     row by row in that order (`tunable_symbols`). ``stream`` > 0: the block's per-firing
-    values (`Block.stream`) are one more input, ``stream``, of that size, seen by the
+    values (`has_stream`) are one more input, ``stream``, of that size, seen by the
     symbolic methods as ``self.stream_value``.
 
     Returns

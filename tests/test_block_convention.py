@@ -163,7 +163,7 @@ def _library_examples() -> dict[str, Block]:
 def test_every_library_block_fuses_or_is_listed_interpreted_only():
     from blocks.core import NotTraceableError
     from blocks.library import INTERPRETED_ONLY
-    from blocks.symbolic import check_traceable
+    from blocks.symbolic import check_traceable, has_stream
 
     examples = _library_examples()
     library = {c.__name__ for c in CLASSES if c.__module__.startswith("blocks.library.")}
@@ -174,5 +174,7 @@ def test_every_library_block_fuses_or_is_listed_interpreted_only():
             with pytest.raises(NotTraceableError, match=name):
                 check_traceable(block)
         else:
-            fns = check_traceable(block)  # raises, naming the block, if it does not trace
+            stream = (np.asarray(block.symbolic_stream(1)).shape[1]
+                      if has_stream(block) else 0)  # a noise stream (NoisyZeroOrderHold)
+            fns = check_traceable(block, stream=stream)  # raises, naming the block, if not
             assert "output" in fns, name

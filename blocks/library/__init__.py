@@ -24,7 +24,6 @@ from .sources import Constant, TimeFunction
 #: (`blocks.core.NotTraceableError`; docs/compiled.md, "What does not fuse"). Every other
 #: library block fuses (tests/test_block_convention.py checks both halves).
 INTERPRETED_ONLY = {
-    "NoisyZeroOrderHold": "its noise is drawn in Python, by NumPy's generator, at each sample",
     "BouncingBall": "its impacts are state events, located between ticks by the interpreted "
                     "simulator's zero-crossing search",
     "HysteresisRelay": "its switchings are state events, located between ticks by the "

@@ -63,7 +63,7 @@ class NoisyZeroOrderHold(ZeroOrderHold):
 
     Notes
     -----
-    In the compiled mode the noise is a stream (`blocks.core.Block.stream`): the run's draws
+    In the compiled mode the noise is a stream (`blocks.symbolic.has_stream`): the run's draws
     are made from ``seed`` before it starts, the same numbers in the same order as the
     numeric block draws them (one ``standard_normal(n)`` per sample), and sample k reads row
     k. So a seed gives the same run in both modes.
@@ -101,7 +101,7 @@ class NoisyZeroOrderHold(ZeroOrderHold):
             self._e = self.std * self._rng.standard_normal(self.n)
         return u[0] + self._e
 
-    def stream(self, count: int) -> np.ndarray:
+    def symbolic_stream(self, count: int) -> np.ndarray:
         """The noise of the first ``count`` samples, shape (count, n): e_k = std · N(0, 1)
         from ``default_rng(seed)``, as `output` draws them (NumPy fills the array in the same
         order as ``count`` calls of ``standard_normal(n)``)."""
@@ -114,7 +114,7 @@ class NoisyZeroOrderHold(ZeroOrderHold):
         if e is None:
             raise NotTraceableError(
                 f"block {self.name!r} (NoisyZeroOrderHold): its noise is a stream "
-                "(Block.stream) that only the compiled mode feeds; trace it with "
+                "(symbolic_stream) that only the compiled mode feeds; trace it with "
                 "check_traceable(block, stream=n)")
         return u[0] + e
 

@@ -23,7 +23,14 @@ import casadi as ca
 import numpy as np
 
 from blocks.core import Block, NotTraceableError, ParameterError
-from blocks.symbolic import check_traceable, column, traced, tunable_shape, tunable_value
+from blocks.symbolic import (
+    check_traceable,
+    column,
+    has_stream,
+    traced,
+    tunable_shape,
+    tunable_value,
+)
 
 from ..errors import DiagramError
 from ..schedule import continuous_feeders, slot_owners
@@ -115,7 +122,7 @@ class Layout:
         Size of the parameter vector ``P`` (0 when nothing is tunable).
     streams : dict
         Block index -> ``(offset, m, firings)`` of the blocks with per-firing values
-        (`blocks.core.Block.stream`) in one hyperperiod's stream vector ``W``: firing ``j``
+        (`blocks.symbolic.has_stream`) in one hyperperiod's stream vector ``W``: firing ``j``
         of the hyperperiod reads ``W[offset + j m : offset + (j + 1) m]``.
     n_stream : int
         Size of ``W`` per hyperperiod (0 when no block has a stream).
@@ -220,12 +227,12 @@ def _stream_layout(entries: list[Any], hyper: int) -> dict[int, tuple[int, int, 
     out: dict[int, tuple[int, int, int]] = {}
     at = 0
     for e in entries:
-        if type(e.block).stream is Block.stream:
+        if not has_stream(e.block):
             continue
         if e.block.is_continuous:
             raise NotTraceableError(f"block {e.name!r} ({type(e.block).__name__}): a stream "
-                                    "(Block.stream) needs a discrete block")
-        m = int(np.asarray(e.block.stream(1)).shape[1])
+                                    "(symbolic_stream) needs a discrete block")
+        m = int(np.asarray(e.block.symbolic_stream(1)).shape[1])
         firings = hyper // e.stride
         out[e.bi] = (at, m, firings)
         at += m * firings

@@ -24,6 +24,7 @@ import numpy as np
 
 from blocks.compiled import CompiledFunction
 from blocks.core import Block
+from blocks.symbolic import has_stream
 
 from ..diagram import Diagram
 from ..errors import DiagramError, NonFiniteValueError
@@ -115,8 +116,8 @@ class CompiledSimulator:
         parts = [getattr(blocks[t.block], t.attr) for t in self._tunable]
         parts += [e.block.symbolic_state() for e in self._sim.entries
                   if type(e.block).symbolic_state_at is Block.symbolic_state_at]
-        parts += [e.block.stream(1) for e in self._sim.entries  # e.g. a noise seed
-                  if type(e.block).stream is not Block.stream]
+        parts += [e.block.symbolic_stream(1) for e in self._sim.entries  # e.g. a noise seed
+                  if has_stream(e.block)]
         key = b"".join(np.asarray(v, float).tobytes() for v in parts if v is not None)
         if key not in self._tick0_memo:
             if self._first is None:
@@ -258,8 +259,9 @@ class _Run:
         return res
 
     def _streams(self) -> np.ndarray | None:
-        """Row c: the stream input of call c (each streaming block's values, `Block.stream`,
-        drawn for the whole run; column-major, one column per hyperperiod)."""
+        """Row c: the stream input of call c (each streaming block's values,
+        ``symbolic_stream``, drawn for the whole run; column-major, one column per
+        hyperperiod)."""
         lay = self.sim.layout
         if not lay.streams:
             return None
@@ -268,9 +270,10 @@ class _Run:
         parts = []
         for bi, (_, m, firings) in lay.streams.items():
             count = calls * n_hyper * firings
-            vals = np.asarray(lay.entries[bi].block.stream(count), dtype=float)
+            vals = np.asarray(lay.entries[bi].block.symbolic_stream(count), dtype=float)
             if vals.shape != (count, m):
-                raise DiagramError(f"block {lay.entries[bi].name!r}: stream({count}) has shape "
+                raise DiagramError(f"block {lay.entries[bi].name!r}: symbolic_stream({count}) "
+                                   f"has shape "
                                    f"{vals.shape}, expected {(count, m)}")
             parts.append(vals.reshape(calls, n_hyper, firings * m))
         return np.concatenate(parts, axis=2).reshape(calls, -1)
