@@ -12,6 +12,11 @@
     Builds the PUMA-560 plant FMU from the project's CasADi model; a PATH that is a folder
     gets ``PATH/smcosim_puma560.fmu``.
 
+``smcosim export-fmu --out PATH [--diagram MODULE:ATTR] [--step S]``
+    Exports a diagram with exposed inputs and outputs as an FMI 2.0 co-simulation FMU
+    (`fmus.export`); by default the Section 7 controller (everything of Fig. 1 but the
+    robot) with the communication step T_s.
+
 ``smcosim compare --out DIR [--case section7] [--variants fixed,adaptive,qp]``
     Runs the case three ways (the paper's fixed switching gains, adaptive gains, a QP in place
     of the PCA and RRS; `diagrams.fig1.compare`) and writes ``comparison.json``,
@@ -231,6 +236,9 @@ def _parser() -> argparse.ArgumentParser:
     _add_sweep_parser(sub)
     sub.add_parser("build-fmu", add_help=False,
                    help="build the PUMA-560 plant FMU (--out PATH; --help for options)")
+    sub.add_parser("export-fmu", add_help=False,
+                   help="export a diagram (default: the Section 7 controller) as an FMU "
+                        "(--out PATH; --help for options)")
     return parser
 
 
@@ -242,14 +250,25 @@ def _build_fmu(argv: list[str]) -> int:
     return int(main_build_fmu(argv, puma560()) or 0)
 
 
+def _export_fmu(argv: list[str]) -> int:
+    from fmus.export import main_export_fmu
+
+    return int(main_export_fmu(argv, "diagrams.cases.section7.export:controller") or 0)
+
+
+#: Commands whose options their own parser reads (everything after the command's name).
+_PASSTHROUGH = {"build-fmu": _build_fmu, "export-fmu": _export_fmu}
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``smcosim`` console script; returns the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv
-    if argv[:1] == ["build-fmu"] or argv[:2] == ["--debug", "build-fmu"]:
-        rest = argv[argv.index("build-fmu") + 1:]
-        return _guarded(lambda: _build_fmu([a for a in rest if a != "--debug"]),
-                        "build-fmu", debug)
+    head = [a for a in argv[:2] if a != "--debug"][:1]
+    if head and head[0] in _PASSTHROUGH:
+        rest = argv[argv.index(head[0]) + 1:]
+        return _guarded(lambda: _PASSTHROUGH[head[0]]([a for a in rest if a != "--debug"]),
+                        head[0], debug)
     args = _parser().parse_args(argv)
     args.plant_given = getattr(args, "plant", None) is not None  # run's options only
     args.plant = getattr(args, "plant", None) or "native"

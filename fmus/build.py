@@ -56,6 +56,15 @@ __all__ = [
 
 #: The project's FMI 2.0 wrapper (C source compiled into every plant FMU).
 WRAPPER_SOURCE = Path(__file__).with_name("c") / "smc_fmi2_plant.c"
+#: The headers every FMI 2.0 wrapper of the project includes (``fmus/c``).
+SHARED_SOURCES = (WRAPPER_SOURCE.with_name("smc_fmi2_types.h"),
+                  WRAPPER_SOURCE.with_name("smc_fmi2_shared.h"))
+
+
+def wrapper_text(source: Path = WRAPPER_SOURCE) -> str:
+    """A wrapper's C source with the shared headers it includes (what a build's fingerprint and
+    cache key hash)."""
+    return "".join(p.read_text() for p in (source, *SHARED_SOURCES))
 
 #: Flags of the wrapper's compilation (part of the plant FMU's cache key).
 FMU_CFLAGS = ("-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-std=c99")
@@ -221,13 +230,13 @@ def build_plant_fmu(
         raise ValueError("q0 and qd0 must be finite")
     inc = fmpy_include_dir()
     compiler = compiler_path(cc)
-    out = _fmu_path(out_path, model_identifier)
+    out = fmu_path(out_path, model_identifier)
 
     with tempfile.TemporaryDirectory(prefix="smcosim_fmu_build_") as tmp:
         bdir = Path(tmp)
         fd_src = fd_c_source(fd)
         (bdir / "smc_fd.c").write_text(fd_src)
-        wrapper = WRAPPER_SOURCE.read_text()
+        wrapper = wrapper_text()
         fingerprint = hashlib.sha256()
         for part in (fd_src, wrapper, model_identifier, str(nn), repr(q0a.tolist()),
                      repr(qd0a.tolist()), str(substeps), repr(sorted((units or {}).items()))):
@@ -236,14 +245,9 @@ def build_plant_fmu(
         (bdir / "smc_model.h").write_text(_model_header(nn, guid, q0a, qd0a, substeps))
         shutil.copy(WRAPPER_SOURCE, bdir / WRAPPER_SOURCE.name)
         lib = bdir / f"{model_identifier}.so"
-        cmd = [compiler, *FMU_CFLAGS, f"-I{inc}", f"-I{bdir}", str(bdir / WRAPPER_SOURCE.name),
-               "-o", str(lib), "-lm"]
-        proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
-        if proc.returncode != 0 or not lib.is_file():
-            raise FMUBuildError(
-                f"compiling {model_identifier}.so failed ({' '.join(cmd)}):\n"
-                f"{proc.stdout}{proc.stderr}"
-            )
+        for src in SHARED_SOURCES:
+            shutil.copy(src, bdir / src.name)
+        compile_library(compiler, inc, bdir, WRAPPER_SOURCE.name, lib)
         xml = plant_model_description(
             nn, guid, model_identifier, model_name=model_name, description=description,
             q0=q0a, qd0=qd0a, substeps=substeps, units=units, step_size=step_size,
@@ -264,7 +268,23 @@ def build_plant_fmu(
     return out
 
 
-def _fmu_path(out_path: str | os.PathLike, model_identifier: str) -> Path:
+def compile_library(compiler: str, inc: Path, bdir: Path, source: str, lib: Path) -> None:
+    """Compile the wrapper ``bdir/source`` (and what it includes from ``bdir``) into ``lib``.
+
+    Raises
+    ------
+    FMUBuildError
+        With the command and the compiler's output, when it fails.
+    """
+    cmd = [compiler, *FMU_CFLAGS, f"-I{inc}", f"-I{bdir}", str(bdir / source), "-o", str(lib),
+           "-lm"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if proc.returncode != 0 or not lib.is_file():
+        raise FMUBuildError(f"compiling {lib.name} failed ({' '.join(cmd)}):\n"
+                            f"{proc.stdout}{proc.stderr}")
+
+
+def fmu_path(out_path: str | os.PathLike, model_identifier: str) -> Path:
     """The file to write: ``out_path``, or ``out_path/<model_identifier>.fmu`` for a folder."""
     if str(out_path).strip() == "":
         raise FMUBuildError("the output path is empty; give a .fmu file or a folder")

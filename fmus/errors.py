@@ -11,6 +11,7 @@ from __future__ import annotations
 
 __all__ = [
     "FMUError",
+    "FMUExportError",
     "FMUFileNotFoundError",
     "FMUArchiveError",
     "FMUModelDescriptionError",
@@ -117,3 +118,8 @@ class FMUStatusError(FMUError, RuntimeError):
 
 class FMUBuildError(FMUError, RuntimeError):
     """Building an FMU failed (code generation, compiler, platform)."""
+
+
+class FMUExportError(FMUBuildError):
+    """A diagram cannot be exported as an FMU as asked (no exposed output, a communication
+    step that is not a whole multiple of the base tick, a bad start value or parameter)."""

@@ -25,11 +25,11 @@ from blocks.robot.dh import SerialChain
 from .block import FMUBlock, FMUBlockBase
 from .build import (
     FMU_CFLAGS,
-    WRAPPER_SOURCE,
     build_chain_fmu,
     compiler_path,
     fd_c_source,
     fmpy_include_dir,
+    wrapper_text,
 )
 from .errors import FMUBuildError
 from .friction import chain_dynamics
@@ -61,7 +61,7 @@ def plant_fmu_key(chain: SerialChain, friction: bool | None = None,
     fd = chain_dynamics(chain, friction, motor_inertia, coulomb_smoothing)
     cc, cc_version = compiler_identity()
     headers = (fmpy_include_dir() / "fmi2Functions.h").read_bytes()
-    parts = {"fd_c": fd_c_source(fd), "wrapper": WRAPPER_SOURCE.read_text(),
+    parts = {"fd_c": fd_c_source(fd), "wrapper": wrapper_text(),
              "casadi": ca.__version__, "cc": cc, "cc_version": cc_version,
              "cflags": " ".join(FMU_CFLAGS), "name": chain.name}
     key = key_of(*parts.values(), headers)

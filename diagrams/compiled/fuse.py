@@ -36,7 +36,7 @@ from ..errors import DiagramError
 from ..schedule import continuous_feeders, slot_owners
 
 __all__ = ["Layout", "TunableParameter", "hyperperiod_function", "resolve_tunable",
-           "symbolic_predicate"]
+           "symbolic_predicate", "tick_function", "tick_pattern"]
 
 #: Up to this many SX instructions in a hyperperiod written out, block calls are expanded to SX.
 INLINE_MAX_INSTRUCTIONS = 20000
@@ -383,7 +383,6 @@ def hyperperiod_function(lay: Layout, log: list[int], stop_slot: int | None,
     """
     stop = None if stop_fn is None else (lambda vals: stop_fn.call([vals[stop_slot]])[0])
     patterns: dict[tuple[int, ...], ca.Function] = {}
-    strides = sorted({e.stride for e in lay.entries})
     S = ca.MX.sym("S", lay.size)
     P = ca.MX.sym("P", lay.n_tunable)
     W = ca.MX.sym("W", lay.n_stream)
@@ -391,14 +390,9 @@ def hyperperiod_function(lay: Layout, log: list[int], stop_slot: int | None,
     flags = []
     cols: dict[int, list[Any]] = {s: [] for s in log}
     for k in range(lay.hyper):
-        key = tuple(s for s in strides if k % s == 0)
+        key = tick_pattern(lay, k)
         if key not in patterns:
-            Sp, Pp = ca.MX.sym("S", lay.size), ca.MX.sym("P", lay.n_tunable)
-            Wp = ca.MX.sym("W", sum(m for bi, (_, m, _) in lay.streams.items()
-                                    if lay.entries[bi].stride in key))
-            outs = _Tick(lay, Sp, Pp, Wp).build(key, log, stop)
-            fn = ca.Function(f"tick{len(patterns)}", [Sp, Pp, Wp], outs)
-            patterns[key] = fn.expand() if lay.inline() else fn
+            patterns[key] = tick_function(lay, k, log, stop, f"tick{len(patterns)}")
         w = [W[a + (k // lay.entries[bi].stride) * m:a + (k // lay.entries[bi].stride + 1) * m]
              for bi, (a, m, _) in lay.streams.items() if lay.entries[bi].stride in key]
         res = patterns[key].call([cur, P, ca.vertcat(*w) if w else ca.MX(0, 1)])
@@ -409,4 +403,25 @@ def hyperperiod_function(lay: Layout, log: list[int], stop_slot: int | None,
             cols[s].append(v)
     outs = [cur, ca.horzcat(*flags)] + [ca.densify(ca.horzcat(*cols[s])) for s in log]
     fn = ca.Function("hyper", [S, P, W], outs)
+    return fn.expand() if lay.inline() else fn
+
+
+def tick_pattern(lay: Layout, k: int) -> tuple[int, ...]:
+    """The strides of the blocks due at tick ``k`` (what makes tick patterns differ)."""
+    return tuple(s for s in sorted({e.stride for e in lay.entries}) if k % s == 0)
+
+
+def tick_function(lay: Layout, k: int, log: list[int],
+                  stop: Callable[[Any], Any] | None = None, name: str | None = None
+                  ) -> ca.Function:
+    """``(S, P, W) -> (S', stop flag, logged values of the due blocks)``: the pattern of tick
+    ``k`` alone (what `hyperperiod_function` chains; `diagrams.export` calls it tick by tick);
+    ``P`` is the tunable parameter vector (`Layout.tunable`), ``W`` the stream values of the
+    blocks due at this tick (`Layout.streams`, in evaluation order; empty when none)."""
+    key = tick_pattern(lay, k)
+    Sp, Pp = ca.MX.sym("S", lay.size), ca.MX.sym("P", lay.n_tunable)
+    Wp = ca.MX.sym("W", sum(m for bi, (_, m, _) in lay.streams.items()
+                            if lay.entries[bi].stride in key))
+    fn = ca.Function(name or f"tick_at_{k}", [Sp, Pp, Wp],
+                     _Tick(lay, Sp, Pp, Wp).build(key, log, stop))
     return fn.expand() if lay.inline() else fn

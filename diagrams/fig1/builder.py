@@ -28,7 +28,8 @@ from ..diagram import Diagram
 from .params import SchemeParams
 from .subdiagrams import path_conditioning, redundancy_supervisor, speed_autoregulation, wire
 
-__all__ = ["Fig1Model", "build_fig1", "check_constraint_set"]
+__all__ = ["CONTROLLER_OUTPUTS", "Fig1Model", "build_fig1", "build_fig1_controller",
+           "check_constraint_set"]
 
 #: What `build_fig1` accepts as the robot: the native model, its FMU, an FMU file, a block.
 PlantSpec = Block | str | os.PathLike
@@ -89,12 +90,59 @@ def build_fig1(params: SchemeParams, task: Any, pca_set: ConstraintSet,
     d = Diagram("fig1")
     _add_boxes(d, p, task, pca_set, rrs_set, gen, _plant(plant, chain, q0))
     _wire(d)
+    wire(d, _ROBOT_ARROWS)
+    return Fig1Model(d, p, task, pca_set, rrs_set, gen, p.lam_end)
+
+
+#: The exposed outputs of `build_fig1_controller`: the joint torques ``tau`` and what the
+#: analysis of a run reads (`diagrams.fig1.analysis.SIGNALS`, by role name), inner paths.
+CONTROLLER_OUTPUTS = {
+    "tau": "jc.tau", "lam": "lam.lam", "p_ref": "path.p_ref", "p_star": "pca.p_star",
+    "f_pc": "pca.f_pc", "phi_pc": "pca.phi", "u_pc": "pca.u", "bound_pc": "pca.bound",
+    "pd_dot": "kin.pd_dot", "phi_rr": "rrs.phi", "f_rr": "rrs.f_rr", "u_rr": "rrs.u",
+    "bound_rr": "rrs.bound", "b": "rrs.b", "qd_d": "rrs.qd_d", "lam_dot": "saa.lam_dot",
+    "f_w": "saa.f_w", "f_j": "saa.f_j", "u_w": "saa.u_w", "u_j": "saa.u_j",
+}
+
+
+def build_fig1_controller(params: SchemeParams, task: Any, pca_set: ConstraintSet,
+                          rrs_set: ConstraintSet, path: Callable[[Any], Any]) -> Fig1Model:
+    """The Fig. 1 controller alone: every box of `build_fig1` but the robot, as a diagram
+    with exposed ports (what `fmus.export.export_fmu` turns into an FMU).
+
+    The robot's sensors (the T_R zero-order holds of eq (1)'s q and q̇) stay inside: they
+    sample the controller's inputs, as they sample the robot's state in `build_fig1`; the
+    joint controllers read the inputs directly.
+
+    Parameters
+    ----------
+    params, task, pca_set, rrs_set, path
+        As for `build_fig1`.
+
+    Returns
+    -------
+    Fig1Model
+        ``diagram`` is the controller ``"controller"``: inputs ``q``, ``qd`` (chain.n each:
+        the robot's joint positions and speeds), outputs `CONTROLLER_OUTPUTS` (``tau``, the
+        joint torques, and the signals a `diagrams.fig1.analysis.Fig1Analysis` reads).
+    """
+    p = params.validate(task.n)
+    pca_set = check_constraint_set(pca_set, task.m, "pca_set")
+    rrs_set = check_constraint_set(rrs_set, task.n, "rrs_set")
+    gen = PathGenerator(path, lam_range=(0.0, p.lam_end), period=p.T_s)
+    d = Diagram("controller")
+    _add_boxes(d, p, task, pca_set, rrs_set, gen, None)
+    _wire(d)
+    d.expose_input("q", "jc.q", "sensor_q.u")
+    d.expose_input("qd", "jc.qd", "sensor_qd.u")
+    for name, src in CONTROLLER_OUTPUTS.items():
+        d.expose_output(name, src)
     return Fig1Model(d, p, task, pca_set, rrs_set, gen, p.lam_end)
 
 
 def _add_boxes(d: Diagram, p: SchemeParams, task: Any, pca_set: ConstraintSet,
-               rrs_set: ConstraintSet, gen: PathGenerator, robot: Block) -> None:
-    """Every box of Fig. 1 (the Figs 2-4 ones as sub-diagrams)."""
+               rrs_set: ConstraintSet, gen: PathGenerator, robot: Block | None) -> None:
+    """Every box of Fig. 1 (the Figs 2-4 ones as sub-diagrams); no robot when None."""
     T, TR, n, m = p.T_s, p.T_R, task.n, task.m
     p_ref0 = gen.v(0.0)
     kin = task.compile().kinematics
@@ -110,7 +158,7 @@ def _add_boxes(d: Diagram, p: SchemeParams, task: Any, pca_set: ConstraintSet,
         hold=ZeroOrderHold(n=n, period=TR),
         embed=Gain(select.T, period=TR),
         jc=InverseDynamicsJointController(task.chain, p.K_dj, period=p.joint_controller_period),
-        robot=robot,
+        **({} if robot is None else {"robot": robot}),
         sensor_q=ZeroOrderHold(n=task.chain.n, period=TR),
         sensor_qd=ZeroOrderHold(n=task.chain.n, period=TR),
         q=Gain(select, period=TR),
@@ -118,15 +166,20 @@ def _add_boxes(d: Diagram, p: SchemeParams, task: Any, pca_set: ConstraintSet,
     )
 
 
+#: The arrows of Fig. 1 to and from the robot.
+_ROBOT_ARROWS = """
+    robot.q -> jc.q sensor_q.u; robot.qd -> jc.qd sensor_qd.u; jc.tau -> robot.tau
+"""
+
+
 def _wire(d: Diagram) -> None:
-    """The arrows of Fig. 1."""
+    """The arrows of Fig. 1 but those of the robot (`_ROBOT_ARROWS`)."""
     wire(d, """
         lam.lam -> path.lam; lam.rate -> path.lam_dot; lam.accel -> path.lam_ddot
         path.p_ref -> pca.p_ref; path.p_ref_dot -> pca.p_ref_dot; path.p_ref_ddot -> pca.p_ref_ddot
         pca.p_star -> p_star_dot.u kin.p_star; p_star_dot.y -> kin.p_star_dot pca.p_star_dot
         kin.pd_dot -> rrs.pd_dot saa.pd_dot; rrs.qd_d -> saa.qd_d hold.u
         saa.lam_dot -> lam.lam_dot; hold.y -> embed.u; embed.y -> jc.qd_d
-        robot.q -> jc.q sensor_q.u; robot.qd -> jc.qd sensor_qd.u; jc.tau -> robot.tau
         sensor_q.y -> q.u; sensor_qd.y -> qd.u; q.y -> kin.q rrs.q; qd.y -> rrs.qd
     """)
 

@@ -9,6 +9,10 @@
  *   smc_model.h : SMC_N, SMC_GUID, SMC_SUBSTEPS_DEFAULT, smc_q0_default[], smc_qd0_default[]
  *   smc_fd.c    : CasADi C code of the Function "smc_fd" with inputs (q, qd, tau), output qdd
  *
+ * What does not depend on the model (logging, memory, FMU-state snapshots, status queries,
+ * unsupported functions) is shared with the exported-diagram wrapper: smc_fmi2_types.h and
+ * smc_fmi2_shared.h.
+ *
  * Continuous state x = [q, qd] (2n), input tau (n), outputs q, qd (the states).
  * Model exchange: dx/dt = [qd, fd(q, qd, tau)], no event indicators, no time events.
  * Co-simulation: doStep(t, h) integrates x over [t, t+h] with `substeps` classical RK4 steps
@@ -21,13 +25,7 @@
  *   6n+i qd0[i+1]     parameter (start of qd)  7n   substeps     Integer parameter
  */
 
-#include <math.h>
-#include <stdarg.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-
-#include "fmi2Functions.h"
+#include "smc_fmi2_types.h"
 #include "smc_model.h"
 
 /* The CasADi symbols stay private to the shared library (compiled with -fvisibility=hidden). */
@@ -46,16 +44,6 @@
 #define VR_REAL_END (7 * N)
 #define VR_SUBSTEPS (7 * N)
 
-typedef enum {
-    MODE_INSTANTIATED,
-    MODE_INIT,
-    MODE_EVENT,      /* model exchange: event mode */
-    MODE_CONTINUOUS, /* model exchange: continuous-time mode */
-    MODE_STEP,       /* co-simulation: step mode */
-    MODE_TERMINATED,
-    MODE_ERROR
-} Mode;
-
 /* Everything an FMU state snapshot (fmi2GetFMUstate) must restore. */
 typedef struct {
     Mode mode;
@@ -69,54 +57,20 @@ typedef struct {
 
 typedef struct {
     Snapshot s;
-    fmi2Type type;
-    char *name;
-    fmi2CallbackFunctions cb;
-    int logging_on;
+    SMC_INSTANCE_FIELDS
     /* derivative cache: valid while x, tau unchanged */
     int dirty;
     double qdd[N];
-    /* CasADi work memory */
-    const casadi_real **arg;
-    casadi_real **res;
-    casadi_int *iw;
-    casadi_real *w;
     /* RK4 scratch */
     double k[4][NX];
     double xs[NX];
 } Model;
 
-static void *smc_alloc(Model *m, size_t n, size_t size) {
-    if (m != NULL && m->cb.allocateMemory != NULL) return m->cb.allocateMemory(n, size);
-    return calloc(n, size);
-}
+#define SMC_ME_SUPPORTED 1
+#define SMC_START_AT_ZERO 0
+#include "smc_fmi2_shared.h"
 
-static void smc_free(Model *m, void *p) {
-    if (p == NULL) return;
-    if (m != NULL && m->cb.freeMemory != NULL) m->cb.freeMemory(p);
-    else free(p);
-}
-
-static void smc_log(Model *m, fmi2Status status, const char *category, const char *fmt, ...) {
-    char buf[1024];
-    va_list ap;
-    if (m == NULL || m->cb.logger == NULL) return;
-    if (status == fmi2OK && !m->logging_on) return;
-    va_start(ap, fmt);
-    vsnprintf(buf, sizeof(buf), fmt, ap);
-    va_end(ap);
-    m->cb.logger(m->cb.componentEnvironment, m->name, status, category, "%s", buf);
-}
-
-static fmi2Status smc_error(Model *m, const char *fmt, ...) {
-    char buf[1024];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(buf, sizeof(buf), fmt, ap);
-    va_end(ap);
-    smc_log(m, fmi2Error, "logStatusError", "%s", buf);
-    return fmi2Error;
-}
+static void smc_state_restored(Model *m) { m->dirty = 1; }
 
 /* Name of the variable with value reference vr, for messages. */
 static const char *smc_var_name(fmi2ValueReference vr, char *buf, size_t len) {
@@ -148,13 +102,6 @@ static int smc_rhs(Model *m, const double *y, double *dy) {
     return smc_eval_fd(m, y, m->s.tau, dy + N);
 }
 
-static int smc_all_finite(const double *v, int n) {
-    int i;
-    for (i = 0; i < n; i++)
-        if (!isfinite(v[i])) return 0;
-    return 1;
-}
-
 static fmi2Status smc_update_derivatives(Model *m) {
     if (!m->dirty) return fmi2OK;
     if (smc_eval_fd(m, m->s.x, m->s.tau, m->qdd) != 0)
@@ -180,114 +127,24 @@ static void smc_reset_values(Model *m) {
     m->dirty = 1;
 }
 
-#define SMC_CHECK(c, fname)                                                                       \
-    do {                                                                                          \
-        if ((c) == NULL) return fmi2Error;                                                        \
-        if (((Model *)(c))->s.mode == MODE_ERROR)                                                 \
-            return smc_error((Model *)(c), "%s: the instance is in the error state", fname);      \
-    } while (0)
-
 /* ---------------------------------------------------------------------------------------- */
-/* Common functions                                                                          */
+/* Work memory and life cycle (fmi2Instantiate, fmi2FreeInstance, ...: smc_fmi2_shared.h)    */
 
-const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
-
-const char *fmi2GetVersion(void) { return fmi2Version; }
-
-fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
-                               const fmi2String categories[]) {
-    (void)nCategories;
-    (void)categories;
-    if (c == NULL) return fmi2Error;
-    ((Model *)c)->logging_on = loggingOn ? 1 : 0;
-    return fmi2OK;
-}
-
-fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
-                              fmi2String fmuResourceLocation,
-                              const fmi2CallbackFunctions *functions, fmi2Boolean visible,
-                              fmi2Boolean loggingOn) {
-    Model tmp, *m;
+static int smc_alloc_work(Model *m) {
     casadi_int sz_arg, sz_res, sz_iw, sz_w;
-    (void)fmuResourceLocation;
-    (void)visible;
-    memset(&tmp, 0, sizeof(tmp));
-    if (functions != NULL) tmp.cb = *functions;
-    tmp.name = (char *)(instanceName != NULL ? instanceName : "smcosim");
-    tmp.logging_on = loggingOn ? 1 : 0;
-    if (fmuGUID == NULL || strcmp(fmuGUID, SMC_GUID) != 0) {
-        smc_error(&tmp, "fmi2Instantiate: GUID mismatch: the modelDescription.xml says %s but "
-                        "this binary was built for %s", fmuGUID != NULL ? fmuGUID : "(null)",
-                  SMC_GUID);
-        return NULL;
-    }
-    if (fmuType != fmi2ModelExchange && fmuType != fmi2CoSimulation) {
-        smc_error(&tmp, "fmi2Instantiate: unknown fmuType %d", (int)fmuType);
-        return NULL;
-    }
-    m = (Model *)smc_alloc(&tmp, 1, sizeof(Model));
-    if (m == NULL) return NULL;
-    memset(m, 0, sizeof(Model));
-    m->cb = tmp.cb;
-    m->logging_on = tmp.logging_on;
-    m->type = fmuType;
-    m->name = (char *)smc_alloc(m, strlen(tmp.name) + 1, 1);
-    if (m->name != NULL) strcpy(m->name, tmp.name);
     smc_fd_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
     m->arg = (const casadi_real **)smc_alloc(m, (size_t)(sz_arg > 3 ? sz_arg : 3), sizeof(void *));
     m->res = (casadi_real **)smc_alloc(m, (size_t)(sz_res > 1 ? sz_res : 1), sizeof(void *));
     m->iw = (casadi_int *)smc_alloc(m, (size_t)(sz_iw > 0 ? sz_iw : 1), sizeof(casadi_int));
     m->w = (casadi_real *)smc_alloc(m, (size_t)(sz_w > 0 ? sz_w : 1), sizeof(casadi_real));
-    if (m->name == NULL || m->arg == NULL || m->res == NULL || m->iw == NULL || m->w == NULL) {
-        smc_error(m, "fmi2Instantiate: out of memory");
-        smc_free(m, m->name);
-        smc_free(m, (void *)m->arg);
-        smc_free(m, m->res);
-        smc_free(m, m->iw);
-        smc_free(m, m->w);
-        smc_free(m, m);
-        return NULL;
-    }
-    smc_reset_values(m);
-    m->s.mode = MODE_INSTANTIATED;
-    smc_log(m, fmi2OK, "logAll", "instantiated (%s, n = %d joints)",
-            fmuType == fmi2ModelExchange ? "model exchange" : "co-simulation", N);
-    return m;
+    return m->arg != NULL && m->res != NULL && m->iw != NULL && m->w != NULL;
 }
 
-void fmi2FreeInstance(fmi2Component c) {
-    Model *m = (Model *)c;
-    if (m == NULL) return;
+static void smc_free_work(Model *m) {
     smc_free(m, (void *)m->arg);
     smc_free(m, m->res);
     smc_free(m, m->iw);
     smc_free(m, m->w);
-    smc_free(m, m->name);
-    smc_free(m, m);
-}
-
-fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined,
-                               fmi2Real tolerance, fmi2Real startTime,
-                               fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
-    Model *m = (Model *)c;
-    (void)toleranceDefined;
-    (void)tolerance;
-    (void)stopTimeDefined;
-    (void)stopTime;
-    SMC_CHECK(c, "fmi2SetupExperiment");
-    if (m->s.mode != MODE_INSTANTIATED)
-        return smc_error(m, "fmi2SetupExperiment: only allowed after fmi2Instantiate");
-    m->s.time = startTime;
-    return fmi2OK;
-}
-
-fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
-    Model *m = (Model *)c;
-    SMC_CHECK(c, "fmi2EnterInitializationMode");
-    if (m->s.mode != MODE_INSTANTIATED)
-        return smc_error(m, "fmi2EnterInitializationMode: only allowed after fmi2Instantiate");
-    m->s.mode = MODE_INIT;
-    return fmi2OK;
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
@@ -299,21 +156,6 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     memcpy(m->s.x + N, m->s.qd0, N * sizeof(double));
     m->dirty = 1;
     m->s.mode = m->type == fmi2ModelExchange ? MODE_EVENT : MODE_STEP;
-    return fmi2OK;
-}
-
-fmi2Status fmi2Terminate(fmi2Component c) {
-    Model *m = (Model *)c;
-    SMC_CHECK(c, "fmi2Terminate");
-    m->s.mode = MODE_TERMINATED;
-    return fmi2OK;
-}
-
-fmi2Status fmi2Reset(fmi2Component c) {
-    Model *m = (Model *)c;
-    if (m == NULL) return fmi2Error;
-    smc_reset_values(m);
-    m->s.mode = MODE_INSTANTIATED;
     return fmi2OK;
 }
 
@@ -359,24 +201,6 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
                              smc_var_name(vr[j], nb, sizeof nb));
         value[j] = m->s.substeps;
     }
-    return fmi2OK;
-}
-
-fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                          fmi2Boolean value[]) {
-    (void)vr;
-    (void)value;
-    SMC_CHECK(c, "fmi2GetBoolean");
-    if (nvr > 0) return smc_error((Model *)c, "fmi2GetBoolean: this FMU has no Boolean variables");
-    return fmi2OK;
-}
-
-fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                         fmi2String value[]) {
-    (void)vr;
-    (void)value;
-    SMC_CHECK(c, "fmi2GetString");
-    if (nvr > 0) return smc_error((Model *)c, "fmi2GetString: this FMU has no String variables");
     return fmi2OK;
 }
 
@@ -437,94 +261,6 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
         m->s.substeps = value[j];
     }
     return fmi2OK;
-}
-
-fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                          const fmi2Boolean value[]) {
-    (void)vr;
-    (void)value;
-    SMC_CHECK(c, "fmi2SetBoolean");
-    if (nvr > 0) return smc_error((Model *)c, "fmi2SetBoolean: this FMU has no Boolean variables");
-    return fmi2OK;
-}
-
-fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                         const fmi2String value[]) {
-    (void)vr;
-    (void)value;
-    SMC_CHECK(c, "fmi2SetString");
-    if (nvr > 0) return smc_error((Model *)c, "fmi2SetString: this FMU has no String variables");
-    return fmi2OK;
-}
-
-/* ---------------------------------------------------------------------------------------- */
-/* FMU state                                                                                 */
-
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
-    Model *m = (Model *)c;
-    Snapshot *s;
-    SMC_CHECK(c, "fmi2GetFMUstate");
-    if (FMUstate == NULL) return smc_error(m, "fmi2GetFMUstate: FMUstate is NULL");
-    s = (Snapshot *)(*FMUstate);
-    if (s == NULL) s = (Snapshot *)smc_alloc(m, 1, sizeof(Snapshot));
-    if (s == NULL) return smc_error(m, "fmi2GetFMUstate: out of memory");
-    *s = m->s;
-    *FMUstate = s;
-    return fmi2OK;
-}
-
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
-    Model *m = (Model *)c;
-    SMC_CHECK(c, "fmi2SetFMUstate");
-    if (FMUstate == NULL) return smc_error(m, "fmi2SetFMUstate: FMUstate is NULL");
-    m->s = *(Snapshot *)FMUstate;
-    m->dirty = 1;
-    return fmi2OK;
-}
-
-fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
-    Model *m = (Model *)c;
-    if (m == NULL) return fmi2Error;
-    if (FMUstate != NULL && *FMUstate != NULL) {
-        smc_free(m, *FMUstate);
-        *FMUstate = NULL;
-    }
-    return fmi2OK;
-}
-
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size) {
-    (void)FMUstate;
-    (void)size;
-    return smc_error((Model *)c, "fmi2SerializedFMUstateSize: not supported");
-}
-
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate,
-                                 fmi2Byte serializedState[], size_t size) {
-    (void)FMUstate;
-    (void)serializedState;
-    (void)size;
-    return smc_error((Model *)c, "fmi2SerializeFMUstate: not supported");
-}
-
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[],
-                                   size_t size, fmi2FMUstate *FMUstate) {
-    (void)serializedState;
-    (void)size;
-    (void)FMUstate;
-    return smc_error((Model *)c, "fmi2DeSerializeFMUstate: not supported");
-}
-
-fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[],
-                                        size_t nUnknown, const fmi2ValueReference vKnown_ref[],
-                                        size_t nKnown, const fmi2Real dvKnown[],
-                                        fmi2Real dvUnknown[]) {
-    (void)vUnknown_ref;
-    (void)nUnknown;
-    (void)vKnown_ref;
-    (void)nKnown;
-    (void)dvKnown;
-    (void)dvUnknown;
-    return smc_error((Model *)c, "fmi2GetDirectionalDerivative: not supported");
 }
 
 /* ---------------------------------------------------------------------------------------- */
@@ -619,27 +355,6 @@ fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal
 /* ---------------------------------------------------------------------------------------- */
 /* Co-simulation                                                                             */
 
-fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
-                                       size_t nvr, const fmi2Integer order[],
-                                       const fmi2Real value[]) {
-    (void)vr;
-    (void)nvr;
-    (void)order;
-    (void)value;
-    return smc_error((Model *)c, "fmi2SetRealInputDerivatives: not supported (inputs are held "
-                                 "constant over a step)");
-}
-
-fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
-                                        size_t nvr, const fmi2Integer order[],
-                                        fmi2Real value[]) {
-    (void)vr;
-    (void)nvr;
-    (void)order;
-    (void)value;
-    return smc_error((Model *)c, "fmi2GetRealOutputDerivatives: not supported");
-}
-
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
                       fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
@@ -684,43 +399,4 @@ fail:
     smc_log(m, fmi2Error, "logStatusError", "fmi2DoStep: forward dynamics failed at t=%g",
             currentCommunicationPoint);
     return fmi2Error;
-}
-
-fmi2Status fmi2CancelStep(fmi2Component c) {
-    return smc_error((Model *)c, "fmi2CancelStep: not supported (doStep is synchronous)");
-}
-
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
-    (void)s;
-    (void)value;
-    SMC_CHECK(c, "fmi2GetStatus");
-    return fmi2Discard;
-}
-
-fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
-    SMC_CHECK(c, "fmi2GetRealStatus");
-    if (s != fmi2LastSuccessfulTime || value == NULL) return fmi2Discard;
-    *value = ((Model *)c)->s.time;
-    return fmi2OK;
-}
-
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
-    (void)s;
-    (void)value;
-    SMC_CHECK(c, "fmi2GetIntegerStatus");
-    return fmi2Discard;
-}
-
-fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
-    SMC_CHECK(c, "fmi2GetBooleanStatus");
-    if (s != fmi2Terminated || value == NULL) return fmi2Discard;
-    *value = fmi2False;
-    return fmi2OK;
-}
-
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
-    (void)s;
-    (void)value;
-    SMC_CHECK(c, "fmi2GetStringStatus");
-    return fmi2Discard;
 }

@@ -185,3 +185,71 @@ def test_corrupted_cached_plant_fmu_is_removed_and_rebuilt(tmp_path, monkeypatch
         again = cached_plant_fmu(chain)
     assert again == path and zipfile.is_zipfile(path)
     assert FMUBlock(path, mode="me").nx == 2
+
+
+# -- exporting a diagram as an FMU (fmus.export) -------------------------------------------
+def _exportable(fn=None, period=0.0005):
+    from blocks import FunctionBlock, ZeroOrderHold
+
+    d = Diagram("ctl")
+    d.add(sensor=ZeroOrderHold(1, period=0.005),
+          law=FunctionBlock(fn or (lambda t, x: 2 * x), inputs={"x": 1}, outputs={"y": 1},
+                            period=period))
+    d.connect("sensor.y", "law.x")
+    d.expose_input("x", "sensor.u")
+    d.expose_output("y", "law.y")
+    return d
+
+
+def test_export_refuses_a_step_that_is_not_a_multiple_of_the_base_tick(tmp_path):
+    from fmus import FMUExportError
+    from fmus.export import export_fmu
+
+    with pytest.raises(FMUExportError, match=r"communication step 0\.00075 s .* base tick "
+                                             r"0\.0005 s"):
+        export_fmu(_exportable(), tmp_path / "x.fmu", step=0.00075)
+    assert not list(tmp_path.iterdir())
+
+
+def test_export_refuses_a_diagram_without_outputs_or_with_a_bad_start(tmp_path):
+    from blocks import ZeroOrderHold
+    from fmus import FMUExportError
+    from fmus.export import export_fmu
+
+    d = Diagram("mute")
+    d.add(sensor=ZeroOrderHold(1, period=0.005))
+    d.expose_input("x", "sensor.u")
+    with pytest.raises(FMUExportError, match="'mute' exposes no outputs"):
+        export_fmu(d, tmp_path / "x.fmu", step=0.005)
+    with pytest.raises(FMUExportError, match=r"input_start names \['z'\]"):
+        export_fmu(_exportable(), tmp_path / "x.fmu", step=0.0005, input_start={"z": 1.0})
+    with pytest.raises(FMUExportError, match=r"input_start\['x'\] must be finite"):
+        export_fmu(_exportable(), tmp_path / "x.fmu", step=0.0005,
+                   input_start={"x": float("nan")})
+
+
+def test_export_names_a_block_that_does_not_trace(tmp_path):
+    from blocks.core import NotTraceableError
+    from fmus.export import export_fmu
+
+    d = _exportable(lambda t, x: x if x[0] > 0 else -x)
+    with pytest.raises(NotTraceableError, match=r"block 'ctl\.law' \(FunctionBlock\)"):
+        export_fmu(d, tmp_path / "x.fmu", step=0.0005)
+
+
+def test_non_finite_output_in_dostep_is_an_fmi_error_naming_the_output(tmp_path):
+    import numpy as np
+
+    from fmus.export import export_fmu
+
+    path = export_fmu(_exportable(lambda t, x: 1.0 / x), tmp_path / "inv.fmu", step=0.005,
+                      input_start={"x": 1.0})
+    d = Diagram("loop")
+    d.add(zero=Constant([0.0], period=0.005), inv=FMUBlock(path, period=0.005))
+    d.connect("zero.y", "inv.x")
+    with pytest.raises(SimulationError, match="inv") as err:
+        Simulator(d, progress=False).run(0.1)
+    cause = err.value.__cause__
+    assert isinstance(cause, FMUStatusError)
+    assert "fmi2DoStep: output y is not finite (inf)" in str(cause)
+    assert np.isfinite(err.value.results["inv.y"]).all()  # the samples before are kept

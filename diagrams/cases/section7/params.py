@@ -19,7 +19,12 @@ import numpy as np
 from blocks import ParameterError
 from blocks.constraints.constraint import ConstraintSet
 from blocks.robot.spray_task import SprayTask
-from diagrams.fig1.builder import Fig1Model, build_fig1, check_constraint_set
+from diagrams.fig1.builder import (
+    Fig1Model,
+    build_fig1,
+    build_fig1_controller,
+    check_constraint_set,
+)
 from diagrams.fig1.params import SchemeParams, check_number, check_values
 
 from .constraints import (
@@ -34,7 +39,7 @@ from .constraints import (
 from .path import flower_path
 from .puma560 import puma560
 
-__all__ = ["Section7Params", "build_section7", "section7_models"]
+__all__ = ["Section7Params", "build_section7", "build_section7_controller", "section7_models"]
 
 
 @dataclass
@@ -170,6 +175,16 @@ def build_section7(
                        np.concatenate([np.asarray(p.q0, float), [0.0]]), plant=plant)
     _check_initial_error(p, model)
     return model
+
+
+def build_section7_controller(params: Section7Params | None = None) -> Fig1Model:
+    """The Section 7 controller: the Fig. 1 diagram of `build_section7` without the robot,
+    inputs ``q``, ``qd`` (6 each), outputs ``tau`` (6) and the analysis' signals
+    (`diagrams.fig1.builder.build_fig1_controller`); what ``smcosim export-fmu`` exports.
+    """
+    p = (params or Section7Params()).validate()
+    task, pca_set, rrs_set = section7_models(p)
+    return build_fig1_controller(p, task, pca_set, rrs_set, flower_path)
 
 
 def _check_initial_error(p: Section7Params, model: Fig1Model) -> None:

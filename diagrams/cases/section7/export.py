@@ -1,0 +1,36 @@
+"""The Section 7 controller as an FMU: what ``smcosim export-fmu`` exports by default.
+
+`controller` gives the Fig. 1 controller of the case study (`build_section7_controller`: every
+box but the robot; inputs ``q``, ``qd``, outputs ``tau`` and the analysis' signals) with the
+start values of its inputs (the robot's initial state of Section 7.3 (xiii)); `CONTROLLER_STEP`
+is its communication step, the algorithms' period T_s (the base tick). docs/fmu.md
+("Exporting an FMU") says why the step is T_s and what the closed loop with the PUMA-560 FMU
+reproduces.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from diagrams.diagram import Diagram
+
+from .params import Section7Params, build_section7_controller
+
+__all__ = ["CONTROLLER_STEP", "controller", "initial_state"]
+
+#: The communication step of the exported controller: T_s of Section 7.3 (viii), s.
+CONTROLLER_STEP = Section7Params.T_s
+
+
+def initial_state(params: Section7Params | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The robot's q(0) (6: Section 7.3 (xiii), joint 6 at 0) and q̇(0) = 0."""
+    p = params or Section7Params()
+    return np.concatenate([np.asarray(p.q0, float), [0.0]]), np.zeros(6)
+
+
+def controller(params: Section7Params | None = None) -> tuple[Diagram, dict[str, Any]]:
+    """The Section 7 controller diagram and its input start values ``{"q": q0, "qd": 0}``."""
+    q0, qd0 = initial_state(params)
+    return build_section7_controller(params).diagram, {"q": q0, "qd": qd0}

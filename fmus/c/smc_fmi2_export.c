@@ -1,0 +1,238 @@
+/*
+ * smcosim: FMI 2.0 co-simulation wrapper around a diagram fused by the compiled mode
+ * (fmus/export.py generates the two files included below and compiles this one translation
+ * unit against the FMI 2.0 headers that fmpy ships).
+ *
+ *   smc_ticks.c         : CasADi C code of one function per tick pattern,
+ *                         smc_tick<p>(S[, P]) -> (S', y)  (S the fused state vector of the
+ *                         diagram, P the tunable parameters, y its exposed outputs)
+ *   smc_export_model.h  : sizes, GUID, base tick, the tick-pattern table, where each input
+ *                         sits in S, start values, variable names (for messages)
+ *
+ * Semantics (docs/fmu.md, "Exporting an FMU"): the diagram's schedule runs unchanged on its
+ * base tick h0 inside the FMU. doStep(t, N h0) runs the N ticks of the step, the first with
+ * the inputs of the previous communication point and the other N-1 with those set for this
+ * step (held over the step), then evaluates the outputs of the tick at t + N h0 with these
+ * inputs: the outputs at a communication point depend on the inputs of earlier points only
+ * (no direct feedthrough), so a Jacobi master (inputs and outputs exchanged at the
+ * communication points) runs the diagram with its inputs delayed by one base tick.
+ *
+ * Value references (Real): 0..NY-1 outputs, NY..NY+NU-1 inputs, NY+NU..NY+NU+NP-1 tunable
+ * parameters.
+ */
+
+#include "smc_fmi2_types.h"
+
+/* The CasADi symbols stay private to the shared library (compiled with -fvisibility=hidden). */
+#define CASADI_SYMBOL_EXPORT
+#include "smc_ticks.c"
+
+#include "smc_export_model.h"
+
+#define VR_U SMC_NY
+#define VR_P (SMC_NY + SMC_NU)
+#define VR_END (SMC_NY + SMC_NU + SMC_NP)
+
+/* Everything an FMU state snapshot (fmi2GetFMUstate) must restore. */
+typedef struct {
+    Mode mode;
+    double time;
+    double S[SMC_NS];
+    double u[SMC_NU_1];
+    double y[SMC_NY];
+    double p[SMC_NP_1];
+} Snapshot;
+
+typedef struct {
+    Snapshot s;
+    SMC_INSTANCE_FIELDS /* work memory sized for the largest tick function */
+    double S_next[SMC_NS];
+    double y_tick[SMC_NY];
+} Model;
+
+#define SMC_ME_SUPPORTED 0
+#define SMC_START_AT_ZERO 1
+#include "smc_fmi2_shared.h"
+
+static void smc_state_restored(Model *m) { (void)m; }
+
+static const char *smc_var_name(fmi2ValueReference vr) {
+    if (vr < VR_U) return smc_y_names[vr];
+    if (vr < VR_P) return smc_u_names[vr - VR_U];
+    if (vr < VR_END) return smc_p_names[vr - VR_P];
+    return "<unknown value reference>";
+}
+
+/* One tick of pattern smc_pattern[k mod hyper] on m->s.S: S' into m->S_next, y into m->y_tick. */
+static int smc_tick(Model *m) {
+    long k = (long)m->s.S[0];
+    int p = smc_pattern[k % SMC_HYPER];
+    m->arg[0] = m->s.S;
+    m->arg[1] = m->s.p;
+    m->res[0] = m->S_next;
+    m->res[1] = m->y_tick;
+    return smc_tick_fns[p](m->arg, m->res, m->iw, m->w, 0);
+}
+
+static void smc_write_inputs(Model *m) {
+    int i;
+    for (i = 0; i < SMC_NU; i++) m->s.S[smc_in_offset[i]] = m->s.u[i];
+}
+
+/* The outputs of the tick m->s.S is at (the state is not advanced); fmi2Error naming the
+   first non-finite output. */
+static fmi2Status smc_outputs(Model *m, const char *fname) {
+    int i;
+    if (smc_tick(m) != 0) {
+        m->s.mode = MODE_ERROR;
+        return smc_error(m, "%s: the diagram's tick function failed at t=%g", fname, m->s.time);
+    }
+    for (i = 0; i < SMC_NY; i++) {
+        if (!isfinite(m->y_tick[i])) {
+            m->s.mode = MODE_ERROR;
+            return smc_error(m, "%s: output %s is not finite (%g) at t=%g", fname, smc_y_names[i],
+                             m->y_tick[i], m->s.time);
+        }
+    }
+    memcpy(m->s.y, m->y_tick, sizeof m->s.y);
+    return fmi2OK;
+}
+
+static void smc_reset_values(Model *m) {
+    m->s.time = 0.0;
+    memcpy(m->s.S, smc_s0, sizeof m->s.S);
+    memcpy(m->s.u, smc_u_start, sizeof m->s.u);
+    memcpy(m->s.p, smc_p_start, sizeof m->s.p);
+    memset(m->s.y, 0, sizeof m->s.y);
+}
+
+static void smc_free_work(Model *m) {
+    smc_free(m, (void *)m->arg);
+    smc_free(m, m->res);
+    smc_free(m, m->iw);
+    smc_free(m, m->w);
+}
+
+static int smc_alloc_work(Model *m) {
+    casadi_int sz_arg, sz_res, sz_iw, sz_w, a = 2, r = 2, iw = 1, w = 1;
+    int p;
+    for (p = 0; p < SMC_NPAT; p++) {
+        smc_tick_work_fns[p](&sz_arg, &sz_res, &sz_iw, &sz_w);
+        if (sz_arg > a) a = sz_arg;
+        if (sz_res > r) r = sz_res;
+        if (sz_iw > iw) iw = sz_iw;
+        if (sz_w > w) w = sz_w;
+    }
+    m->arg = (const casadi_real **)smc_alloc(m, (size_t)a, sizeof(void *));
+    m->res = (casadi_real **)smc_alloc(m, (size_t)r, sizeof(void *));
+    m->iw = (casadi_int *)smc_alloc(m, (size_t)iw, sizeof(casadi_int));
+    m->w = (casadi_real *)smc_alloc(m, (size_t)w, sizeof(casadi_real));
+    return m->arg != NULL && m->res != NULL && m->iw != NULL && m->w != NULL;
+}
+
+/* ---------------------------------------------------------------------------------------- */
+/* Life cycle (fmi2Instantiate, fmi2FreeInstance, fmi2Terminate, fmi2Reset: shared)          */
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
+    Model *m = (Model *)c;
+    SMC_CHECK(c, "fmi2ExitInitializationMode");
+    if (m->s.mode != MODE_INIT)
+        return smc_error(m, "fmi2ExitInitializationMode: not in initialization mode");
+    smc_write_inputs(m);
+    if (smc_outputs(m, "fmi2ExitInitializationMode") != fmi2OK) return fmi2Error;
+    m->s.mode = MODE_STEP;
+    return fmi2OK;
+}
+
+/* ---------------------------------------------------------------------------------------- */
+/* Getting and setting variables                                                             */
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                       fmi2Real value[]) {
+    Model *m = (Model *)c;
+    size_t j;
+    SMC_CHECK(c, "fmi2GetReal");
+    for (j = 0; j < nvr; j++) {
+        fmi2ValueReference r = vr[j];
+        if (r < VR_U) value[j] = m->s.y[r];
+        else if (r < VR_P) value[j] = m->s.u[r - VR_U];
+        else if (r < VR_END) value[j] = m->s.p[r - VR_P];
+        else return smc_error(m, "fmi2GetReal: no variable has value reference %u", (unsigned)r);
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                       const fmi2Real value[]) {
+    Model *m = (Model *)c;
+    size_t j;
+    SMC_CHECK(c, "fmi2SetReal");
+    for (j = 0; j < nvr; j++) {
+        fmi2ValueReference r = vr[j];
+        if (r >= VR_U && r < VR_P) m->s.u[r - VR_U] = value[j];
+        else if (r >= VR_P && r < VR_END) m->s.p[r - VR_P] = value[j];
+        else if (r < VR_U)
+            return smc_error(m, "fmi2SetReal: %s is an output; it cannot be set",
+                             smc_var_name(r));
+        else return smc_error(m, "fmi2SetReal: no variable has value reference %u", (unsigned)r);
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                          fmi2Integer value[]) {
+    (void)vr;
+    (void)value;
+    SMC_CHECK(c, "fmi2GetInteger");
+    if (nvr > 0) return smc_error((Model *)c, "fmi2GetInteger: this FMU has no Integer variables");
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                          const fmi2Integer value[]) {
+    (void)vr;
+    (void)value;
+    SMC_CHECK(c, "fmi2SetInteger");
+    if (nvr > 0) return smc_error((Model *)c, "fmi2SetInteger: this FMU has no Integer variables");
+    return fmi2OK;
+}
+
+/* ---------------------------------------------------------------------------------------- */
+/* Co-simulation                                                                             */
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
+                      fmi2Real communicationStepSize,
+                      fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
+    Model *m = (Model *)c;
+    double t = currentCommunicationPoint, h = communicationStepSize, ticks, tk;
+    long n, j;
+    int i;
+    (void)noSetFMUStatePriorToCurrentPoint;
+    SMC_CHECK(c, "fmi2DoStep");
+    if (m->s.mode != MODE_STEP)
+        return smc_error(m, "fmi2DoStep: not in step mode (initialise the FMU first)");
+    ticks = h / SMC_BASE;
+    n = (long)floor(ticks + 0.5);
+    if (n < 1 || fabs(ticks - (double)n) > 1e-9 * (double)n)
+        return smc_error(m, "fmi2DoStep: the communication step %.17g s is not a whole multiple "
+                            "of the base tick %.17g s", h, SMC_BASE);
+    tk = m->s.S[0] * SMC_BASE;
+    if (fabs(t - tk) > 1e-9 * (fabs(t) > 1.0 ? fabs(t) : 1.0) + 1e-12)
+        return smc_error(m, "fmi2DoStep: currentCommunicationPoint %.17g s, but the FMU is at "
+                            "t = %.17g s", t, tk);
+    for (i = 0; i < SMC_NU; i++)
+        if (!isfinite(m->s.u[i]))
+            return smc_error(m, "fmi2DoStep: input %s is not finite (%g) at t=%g",
+                             smc_u_names[i], m->s.u[i], t);
+    for (j = 0; j < n; j++) {
+        if (smc_tick(m) != 0) {
+            m->s.mode = MODE_ERROR;
+            return smc_error(m, "fmi2DoStep: the diagram's tick function failed at t=%g",
+                             (m->s.S[0]) * SMC_BASE);
+        }
+        memcpy(m->s.S, m->S_next, sizeof m->s.S);
+        if (j == 0) smc_write_inputs(m); /* tick 0 of the step saw the previous inputs */
+    }
+    m->s.time = t + h;
+    return smc_outputs(m, "fmi2DoStep");
+}

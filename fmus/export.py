@@ -1,0 +1,267 @@
+"""Export a diagram with exposed ports as an FMI 2.0 co-simulation FMU (docs/fmu.md,
+"Exporting an FMU").
+
+`export_fmu(diagram, path, step=...)`:
+
+1. wraps the diagram and fuses its schedule exactly as the compiled mode does
+   (`fmus.export_trace`, `diagrams.compiled.fuse`): one CasADi function per tick pattern,
+   the multirate schedule kept on the diagram's base tick;
+2. generates their C, the tables the wrapper needs and ``modelDescription.xml`` (inputs,
+   outputs, tunable parameters; `fmus.export_md`);
+3. compiles the project's FMI 2.0 co-simulation wrapper ``fmus/c/smc_fmi2_export.c`` (which
+   shares its model-independent parts with the plant wrapper, ``fmus/c/smc_fmi2_shared.h``)
+   with the system C compiler, zips ``binaries/linux64/<id>.so`` + ``modelDescription.xml``
+   into the cache (`blocks.cache.fetch`: keyed on everything the FMU depends on, verified
+   before use, written atomically), and copies it to ``path``.
+
+Inputs are held over a communication step; the outputs at a communication point are the
+diagram's at that point, computed with the inputs of the previous point (no direct
+feedthrough). Command line: ``smcosim export-fmu`` (`main_export_fmu`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import shutil
+import sys
+import tempfile
+import uuid
+import zipfile
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+
+from blocks.cache import fetch, key_of
+from blocks.compiled import cache_dir
+from diagrams.diagram import Diagram
+
+from .build import (
+    FMU_CFLAGS,
+    SHARED_SOURCES,
+    compile_library,
+    compiler_path,
+    fmpy_include_dir,
+    fmu_path,
+    wrapper_text,
+)
+from .errors import FMUBuildError, FMUExportError
+from .export_md import export_model_description, export_tables
+from .export_trace import Traced, base_of, trace_export, variable_names
+
+__all__ = ["EXPORT_SOURCE", "export_fmu", "main_export_fmu"]
+
+#: The project's FMI 2.0 co-simulation wrapper of an exported diagram.
+EXPORT_SOURCE = Path(__file__).with_name("c") / "smc_fmi2_export.c"
+
+_GUID_NAMESPACE = uuid.UUID("3b0f2c55-1f7e-4f0e-8d4c-2a9a6c1e7d21")
+
+
+def _names(tr: Traced) -> dict[str, list[str]]:
+    return {"y": [v for n, s in tr.outputs.items() for v in variable_names(n, s)],
+            "u": [v for n, s in tr.inputs.items() for v in variable_names(n, s)],
+            "p": [v for n, s in tr.parameters.items() for v in variable_names(n, s)]}
+
+
+def _ticks_c_source(tr: Traced) -> str:
+    """The C CasADi generates for the tick functions (``smc_tick<p>``)."""
+    with tempfile.TemporaryDirectory(prefix="smcosim_export_c_") as tmp:
+        cg = ca.CodeGenerator("smc_ticks.c", {"with_header": False})
+        for fn in tr.functions:
+            cg.add(fn)
+        cg.generate(tmp + os.sep)
+        return (Path(tmp) / "smc_ticks.c").read_text()
+
+
+class _Sources:
+    """Everything the FMU is built from, its GUID and its cache key."""
+
+    def __init__(self, tr: Traced, model_identifier: str, description: str, step: float,
+                 cc: str | None) -> None:
+        self.names = _names(tr)
+        self.ticks_c = _ticks_c_source(tr)
+        self.compiler = compiler_path(cc)
+        self.inc = fmpy_include_dir()
+        self.model_identifier = model_identifier
+        p_start = [float(v) for v in tr.parameter_start]
+        fingerprint = key_of(self.ticks_c, repr(self.names), repr(tr.input_start.tolist()),
+                             repr(p_start),
+                             repr(tr.s0.tolist()), repr(tr.pattern_of_tick),
+                             repr(tr.input_offsets), str(tr.base), model_identifier,
+                             wrapper_text(EXPORT_SOURCE), length=40)
+        self.guid = "{" + str(uuid.uuid5(_GUID_NAMESPACE, fingerprint)) + "}"
+        self.tables = export_tables(tr, self.guid, self.names, p_start)
+        self.xml = export_model_description(
+            model_identifier, self.guid, self.names, tr.input_start, p_start, step=step,
+            base=float(tr.base), description=description)
+        from .plant import compiler_identity
+
+        cc_path, cc_version = compiler_identity(self.compiler)
+        self.key = key_of(self.ticks_c, self.tables, self.xml, wrapper_text(EXPORT_SOURCE),
+                          (self.inc / "fmi2Functions.h").read_bytes(), ca.__version__,
+                          cc_path, cc_version, " ".join(FMU_CFLAGS))
+        self.meta = {"model_identifier": model_identifier, "casadi": ca.__version__,
+                     "cc": cc_path, "cflags": " ".join(FMU_CFLAGS)}
+
+    def write(self, bdir: Path) -> Path:
+        """The C sources and headers in ``bdir``; returns the compiled library."""
+        (bdir / "smc_ticks.c").write_text(self.ticks_c)
+        (bdir / "smc_export_model.h").write_text(self.tables)
+        for src in (EXPORT_SOURCE, *SHARED_SOURCES):
+            shutil.copy(src, bdir / src.name)
+        lib = bdir / f"{self.model_identifier}.so"
+        compile_library(self.compiler, self.inc, bdir, EXPORT_SOURCE.name, lib)
+        return lib
+
+    def build_into(self, part: Path, keep: Path | None = None) -> None:
+        """Build the FMU into the file ``part`` (the cache's builder)."""
+        with tempfile.TemporaryDirectory(prefix="smcosim_export_") as tmp:
+            bdir = Path(tmp)
+            lib = self.write(bdir)
+            with zipfile.ZipFile(part, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+                zf.writestr("modelDescription.xml", self.xml)
+                zf.write(lib, f"binaries/linux64/{self.model_identifier}.so")
+            if keep is not None:
+                keep.mkdir(parents=True, exist_ok=True)
+                for f in bdir.iterdir():
+                    shutil.copy(f, keep / f.name)
+                (keep / "modelDescription.xml").write_text(self.xml)
+
+
+def export_fmu(diagram: Diagram, path: str | os.PathLike, *, step: Any, dt: Any = None,
+               input_start: dict[str, Any] | None = None, tunable: Sequence[str] = (),
+               model_identifier: str | None = None,
+               description: str = "", cc: str | None = None,
+               keep_build_dir: str | os.PathLike | None = None) -> Path:
+    """Export ``diagram`` (its exposed inputs and outputs) as an FMI 2.0 co-simulation FMU.
+
+    Parameters
+    ----------
+    diagram : Diagram
+        Every block must have a symbolic form (as for `diagrams.compiled.CompiledSimulator`);
+        at least one exposed output.
+    path : path
+        The ``.fmu`` file to write, or an existing folder (``<model_identifier>.fmu`` in it).
+    step : period
+        The communication step (the DefaultExperiment's stepSize), a whole multiple of the
+        diagram's base tick; ``doStep`` accepts any whole multiple.
+    dt : period, optional
+        The base tick of a diagram without discrete blocks (default: ``step``).
+    input_start : dict, optional
+        Exposed input name -> start value (scalar or one per element; default 0): the input
+        before the master sets it, and what blocks whose initial state derives from their
+        first inputs (`blocks.core.Block.symbolic_state_at`) start from.
+    tunable : sequence of str
+        ``"<block path>.<attribute>"`` names in ``diagram`` of attributes its blocks declare
+        tunable (`blocks.core.Block.tunable`, e.g. ``"pca.law.amplitude"``): FMU parameters of
+        variability ``tunable`` (``pca.law.amplitude``, or ``name[i]`` for an array), their
+        start values the attributes' values now; a master may set them between steps.
+    model_identifier : str, optional
+        A C identifier; default ``"smcosim_<diagram name>"``.
+    description, cc, keep_build_dir
+        The model description's text, the C compiler, and a folder that gets the generated
+        C and the library.
+
+    Returns
+    -------
+    Path
+        The file written.
+
+    Raises
+    ------
+    FMUExportError
+        No exposed output; a step that is not a whole multiple of the base tick (naming
+        both); a bad start value (naming the input).
+    blocks.core.NotTraceableError
+        A block without a symbolic form (named).
+    FMUBuildError
+        Not 64-bit Linux, no C compiler, or the compilation failed (its output included).
+    """
+    if not (sys.platform.startswith("linux") and sys.maxsize > 2**32):
+        raise FMUBuildError(f"exporting FMUs is supported on 64-bit Linux only, not on "
+                            f"{sys.platform}")
+    if not isinstance(diagram, Diagram):
+        raise FMUExportError(f"export_fmu: expected a Diagram, got {type(diagram).__name__}")
+    mid = model_identifier or f"smcosim_{diagram.name}"
+    if not (mid.isidentifier() and mid.isascii()):
+        raise FMUExportError(f"export_fmu: model_identifier {mid!r} must be a C identifier")
+    tr = trace_export(diagram, step, dt, input_start, tuple(tunable))
+    src = _Sources(tr, mid, description or f"smcosim diagram {diagram.name!r}",
+                   float(tr.base * tr.step_ticks), cc)
+    keep = Path(keep_build_dir) if keep_build_dir is not None else None
+    cached = fetch(cache_dir() / f"export_{mid}_{src.key}.fmu",
+                   lambda part: src.build_into(part, keep), src.meta,
+                   what=f"exported FMU of {diagram.name!r}")
+    if keep is not None and not (keep / EXPORT_SOURCE.name).exists():
+        with tempfile.TemporaryDirectory() as tmp:  # cached: build the sources once more
+            src.build_into(Path(tmp) / "unused.fmu", keep)
+    return _copy_out(cached, path, mid)
+
+
+def _copy_out(cached: Path, path: str | os.PathLike, mid: str) -> Path:
+    """Copy the cached FMU to ``path`` (a file, or a folder) by an atomic rename."""
+    out = fmu_path(path, mid)
+    fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".part")
+    os.close(fd)
+    try:
+        shutil.copyfile(cached, tmp)
+        os.replace(tmp, out)
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        raise FMUExportError(f"export_fmu: cannot write {str(out)!r}: "
+                             f"{exc.strerror or exc}") from exc
+    return out
+
+
+def _load_diagram(spec: str) -> tuple[Diagram, dict[str, Any]]:
+    """``module:attribute`` -> (Diagram, input start values); the attribute is a Diagram, or a
+    callable returning a Diagram or ``(Diagram, input_start)``."""
+    mod_name, _, attr = spec.partition(":")
+    if not attr:
+        raise FMUExportError(f"--diagram {spec!r}: expected MODULE:ATTRIBUTE "
+                             "(e.g. diagrams.cases.section7.export:controller)")
+    try:
+        obj = getattr(importlib.import_module(mod_name), attr)
+    except (ImportError, AttributeError) as exc:
+        raise FMUExportError(f"--diagram {spec!r}: {exc}") from exc
+    got = obj() if callable(obj) and not isinstance(obj, Diagram) else obj
+    d, start = (got if isinstance(got, tuple) else (got, {}))
+    if not isinstance(d, Diagram):
+        raise FMUExportError(f"--diagram {spec!r} gave {type(d).__name__}, not a Diagram")
+    return d, dict(start)
+
+
+def main_export_fmu(argv: Sequence[str] | None, default_diagram: str) -> int:
+    """Command line ``smcosim export-fmu --out PATH [--diagram MODULE:ATTR] [--step S]``.
+
+    Returns
+    -------
+    int
+        Exit status: 0 written, 2 refused (bad arguments, a diagram that does not export).
+    """
+    p = argparse.ArgumentParser(
+        prog="smcosim export-fmu",
+        description="Export a diagram with exposed inputs and outputs as an FMI 2.0 "
+                    "co-simulation FMU (generated C, compiled with the system C compiler).")
+    p.add_argument("--out", required=True, help="the .fmu file to write (or a folder)")
+    p.add_argument("--diagram", default=default_diagram,
+                   help=f"MODULE:ATTRIBUTE giving the diagram (default {default_diagram})")
+    p.add_argument("--step", default=None,
+                   help="communication step in s (default: the diagram's base tick)")
+    p.add_argument("--tunable", action="append", default=[], metavar="BLOCK.ATTR",
+                   help="expose this block attribute as a tunable FMU parameter (repeatable)")
+    p.add_argument("--model-identifier", default=None)
+    p.add_argument("--cc", default=None, help="C compiler (default $CC, gcc, cc)")
+    p.add_argument("--keep-build-dir", default=None, help="copy the generated C there")
+    args = p.parse_args(argv)
+    d, start = _load_diagram(args.diagram)
+    step = args.step if args.step is not None else base_of(d)
+    out = export_fmu(d, args.out, step=step, input_start=start, tunable=args.tunable,
+                     model_identifier=args.model_identifier, cc=args.cc,
+                     keep_build_dir=args.keep_build_dir)
+    sys.stdout.write(f"wrote {out}\n")
+    return 0
+

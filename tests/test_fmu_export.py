@@ -1,0 +1,114 @@
+"""Exporting a diagram as an FMI 2.0 co-simulation FMU (`fmus.export`, docs/fmu.md).
+
+A multirate PD controller (5 ms sensor hold, 0.5 ms law, a sine reference) is exported with
+a 1 ms communication step and run in a loop with a native double integrator: the trajectory
+equals, to the last bit, the native diagram with the FMU's documented semantics (the inputs
+sampled at the communication points and seen one base tick late, the outputs held over the
+step). `fmpy validate` finds no problem; the command line writes the same FMU.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from blocks import FunctionBlock, StateSpace, TimeFunction, UnitDelay, ZeroOrderHold
+from diagrams import Diagram, Simulator
+from diagrams.cli import main
+from fmus import FMUBlock
+from fmus.export import export_fmu
+
+STEP, BASE = 0.001, 0.0005
+
+
+def pd_controller() -> Diagram:
+    """Inputs x (position, speed), outputs u (the force) and r (the reference)."""
+    d = Diagram("pd")
+    d.add(sensor=ZeroOrderHold(2, period=0.005),
+          law=FunctionBlock(lambda t, xs, r: -20 * (xs[0] - r[0]) - 5 * xs[1],
+                            inputs={"xs": 2, "r": 1}, outputs={"u": 1}, period=BASE),
+          ref=TimeFunction(np.sin, period=BASE))
+    d.connect("sensor.y", "law.xs")
+    d.connect("ref.y", "law.r")
+    d.expose_input("x", "sensor.u")
+    d.expose_output("u", "law.u")
+    d.expose_output("r", "ref.y")
+    return d
+
+
+def _plant() -> StateSpace:
+    return StateSpace(([[0, 1], [0, 0]], [[0], [1]], np.eye(2), np.zeros((2, 1))))
+
+
+def fmu_loop(path) -> Diagram:
+    d = Diagram("loop")
+    d.add(plant=_plant(), controller=FMUBlock(path, period=STEP))
+    d.connect("plant.y", "controller.x")
+    d.connect("controller.u", "plant.u")
+    return d
+
+
+def native_equivalent() -> Diagram:
+    """x sampled at the communication points, seen one base tick late; u held over a step."""
+    d = Diagram("loop")
+    d.add(plant=_plant(), controller=pd_controller(), sample=ZeroOrderHold(2, period=STEP),
+          late=UnitDelay(n=2, period=BASE), hold=ZeroOrderHold(1, period=STEP))
+    for a, b in (("plant.y", "sample.u"), ("sample.y", "late.u"), ("late.y", "controller.x"),
+                 ("controller.u", "hold.u"), ("hold.y", "plant.u")):
+        d.connect(a, b)
+    return d
+
+
+@pytest.fixture(scope="module")
+def pd_fmu(tmp_path_factory):
+    return export_fmu(pd_controller(), tmp_path_factory.mktemp("export") / "pd.fmu",
+                      step=STEP)
+
+
+def test_exported_fmu_runs_the_diagram_with_its_documented_semantics(pd_fmu):
+    fmu = Simulator(fmu_loop(pd_fmu), dt=BASE, progress=False).run(2.0)
+    ref = Simulator(native_equivalent(), progress=False).run(2.0)
+    assert fmu["plant.y"].shape == ref["plant.y"].shape == (4001, 2)
+    assert np.array_equal(fmu["plant.y"], ref["plant.y"])
+    assert abs(fmu["plant.y"][:, 0]).max() > 0.5  # the loop tracks the sine: not a flat run
+    # the outputs at a communication point are the diagram's at that point
+    r = fmu["controller.r"][:, 0]
+    assert r.shape == (2001,)
+    np.testing.assert_allclose(r, np.sin(np.arange(2001) * STEP), rtol=0, atol=1e-15)
+
+
+def test_fmpy_validate_finds_no_problem(pd_fmu):
+    out = subprocess.run([sys.executable, "-m", "fmpy.cli", "validate", str(pd_fmu)],
+                         capture_output=True, text=True, check=False)
+    assert out.returncode == 0 and "No problems found" in out.stdout, out.stdout + out.stderr
+
+
+def test_model_description_has_the_ports(pd_fmu):
+    from fmpy import read_model_description
+
+    md = read_model_description(str(pd_fmu))
+    causality = {v.name: (v.causality, v.variability) for v in md.modelVariables}
+    assert causality == {"u": ("output", "discrete"), "r": ("output", "discrete"),
+                         "x[1]": ("input", "continuous"), "x[2]": ("input", "continuous")}
+    assert md.defaultExperiment.stepSize == str(STEP)
+    assert md.coSimulation is not None and md.modelExchange is None
+
+
+def test_command_line_writes_the_same_fmu(pd_fmu, tmp_path, capsys):
+    out = tmp_path / "cli.fmu"
+    assert main(["export-fmu", "--diagram", "tests.test_fmu_export:pd_controller",
+                 "--step", str(STEP), "--out", str(out)]) == 0
+    assert f"wrote {out}" in capsys.readouterr().out
+    assert out.read_bytes() == pd_fmu.read_bytes()  # the same cache entry
+
+
+def test_command_line_default_step_is_the_base_tick(tmp_path, capsys):
+    out = tmp_path / "base.fmu"
+    assert main(["export-fmu", "--diagram", "tests.test_fmu_export:pd_controller",
+                 "--out", str(out)]) == 0
+    from fmpy import read_model_description
+
+    assert float(read_model_description(str(out)).defaultExperiment.stepSize) == BASE
