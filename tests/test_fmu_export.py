@@ -112,3 +112,26 @@ def test_command_line_default_step_is_the_base_tick(tmp_path, capsys):
     from fmpy import read_model_description
 
     assert float(read_model_description(str(out)).defaultExperiment.stepSize) == BASE
+
+
+def test_tunable_attributes_are_tunable_fmu_parameters(tmp_path):
+    from fmpy import read_model_description
+
+    from blocks import Constant, Gain
+
+    d = Diagram("scaled")
+    d.add(gain=Gain(2.0, period=BASE))
+    d.expose_input("x", "gain.u")
+    d.expose_output("y", "gain.y")
+    path = export_fmu(d, tmp_path / "scaled.fmu", step=BASE, tunable=["gain.k"])
+    var = {v.name: v for v in read_model_description(str(path)).modelVariables}["gain.k"]
+    assert (var.causality, var.variability, float(var.start)) == ("parameter", "tunable", 2.0)
+    for k, want in ((None, 2.0), (-3.5, -3.5)):
+        loop = Diagram("loop")
+        loop.add(src=Constant([1.5], period=BASE),
+                 fmu=FMUBlock(path, period=BASE,
+                              parameters=None if k is None else {"gain.k": k}))
+        loop.connect("src.y", "fmu.x")
+        y = Simulator(loop, progress=False).run(0.01)["fmu.y"][:, 0]
+        # the input's start value 0 at t = 0, then the input seen one base tick late
+        assert y[0] == 0.0 and np.all(y[1:] == want * 1.5)
