@@ -14,7 +14,7 @@
 
 ``smcosim export-fmu --out PATH [--diagram MODULE:ATTR] [--step S]``
     Exports a diagram with exposed inputs and outputs as an FMI 2.0 co-simulation FMU
-    (`fmus.export`); by default the Section 7 controller (everything of Fig. 1 but the
+    (`diagrams.export`); by default the Section 7 controller (everything of Fig. 1 but the
     robot) with the communication step T_s.
 
 ``smcosim compare --out DIR [--case section7] [--variants fixed,adaptive,qp]``
@@ -251,7 +251,7 @@ def _build_fmu(argv: list[str]) -> int:
 
 
 def _export_fmu(argv: list[str]) -> int:
-    from fmus.export import main_export_fmu
+    from diagrams.export import main_export_fmu
 
     return int(main_export_fmu(argv, "diagrams.cases.section7.export:controller") or 0)
 

@@ -56,6 +56,8 @@ __all__ = [
 
 #: The project's FMI 2.0 wrapper (C source compiled into every plant FMU).
 WRAPPER_SOURCE = Path(__file__).with_name("c") / "smc_fmi2_plant.c"
+#: The FMI 2.0 co-simulation wrapper of an exported diagram (`diagrams.export`).
+EXPORT_SOURCE = WRAPPER_SOURCE.with_name("smc_fmi2_export.c")
 #: The headers every FMI 2.0 wrapper of the project includes (``fmus/c``).
 SHARED_SOURCES = (WRAPPER_SOURCE.with_name("smc_fmi2_types.h"),
                   WRAPPER_SOURCE.with_name("smc_fmi2_shared.h"))

@@ -1,9 +1,9 @@
-"""The ``modelDescription.xml`` and the C tables of an FMU exported by `fmus.export` (FMI 2.0
+"""The ``modelDescription.xml`` and the C tables of an FMU exported by `diagrams.export` (FMI 2.0
 co-simulation).
 
 The value-reference layout is the one ``fmus/c/smc_fmi2_export.c`` implements: the outputs
 (0..NY-1), the inputs (NY..NY+NU-1), then the tunable parameters, all Real scalars named by
-`fmus.export_trace.variable_names`.
+`diagrams.export.trace.variable_names`.
 """
 
 from __future__ import annotations

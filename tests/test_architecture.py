@@ -109,8 +109,8 @@ def test_a_case_does_not_import_another_case():
 #: prefixes its name). ``blocks`` is the framework core (core, checks, cache, compiled,
 #: symbolic) and the package facade that re-exports the library.
 ROOMS = ("diagrams.cases.section7", "diagrams.cases.panda", "diagrams.cases", "diagrams.fig1",
-         "diagrams.cli", "diagrams.compiled", "diagrams", "blocks.library", "blocks.robot",
-         "blocks.constraints", "blocks.scheme", "blocks", "fmus")
+         "diagrams.cli", "diagrams.compiled", "diagrams.export", "diagrams", "blocks.library",
+         "blocks.robot", "blocks.constraints", "blocks.scheme", "blocks", "fmus")
 
 #: What each room may import (besides itself). The picture must stay inside these rules.
 ALLOWED = {
@@ -121,16 +121,17 @@ ALLOWED = {
     "blocks.scheme": {"blocks", "blocks.constraints", "blocks.robot"},
     "diagrams": {"blocks"},
     "diagrams.compiled": {"blocks", "diagrams"},
+    "diagrams.export": {"blocks", "diagrams", "diagrams.compiled", "fmus"},
     "diagrams.fig1": {"blocks", "blocks.library", "blocks.constraints", "blocks.robot",
                       "blocks.scheme", "diagrams", "diagrams.compiled", "fmus"},
     "diagrams.cases": set(),
     "diagrams.cases.section7": {"blocks", "blocks.constraints", "blocks.robot",
-                                "blocks.scheme", "diagrams", "diagrams.compiled", "diagrams.fig1",
-                                "fmus"},
+                                "blocks.scheme", "diagrams", "diagrams.compiled", "diagrams.export",
+                                "diagrams.fig1", "fmus"},
     "diagrams.cases.panda": {"blocks", "blocks.constraints", "blocks.robot", "blocks.scheme",
                              "diagrams", "diagrams.fig1", "fmus"},
-    "diagrams.cli": {"diagrams", "diagrams.fig1", "diagrams.cases.section7", "diagrams.cases.panda",
-                     "fmus"},
+    "diagrams.cli": {"diagrams", "diagrams.export", "diagrams.fig1", "diagrams.cases.section7",
+                     "diagrams.cases.panda", "fmus"},
     "fmus": {"blocks", "blocks.robot"},
 }
 

@@ -1,4 +1,4 @@
-"""Exporting a diagram as an FMI 2.0 co-simulation FMU (`fmus.export`, docs/fmu.md).
+"""Exporting a diagram as an FMI 2.0 co-simulation FMU (`diagrams.export`, docs/compiled.md).
 
 A multirate PD controller (5 ms sensor hold, 0.5 ms law, a sine reference) is exported with
 a 1 ms communication step and run in a loop with a native double integrator: the trajectory
@@ -18,8 +18,8 @@ import pytest
 from blocks import FunctionBlock, StateSpace, TimeFunction, UnitDelay, ZeroOrderHold
 from diagrams import Diagram, Simulator
 from diagrams.cli import main
+from diagrams.export import export_fmu
 from fmus import FMUBlock
-from fmus.export import export_fmu
 
 STEP, BASE = 0.001, 0.0005
 

@@ -108,7 +108,7 @@ CONTROLLER_OUTPUTS = {
 def build_fig1_controller(params: SchemeParams, task: Any, pca_set: ConstraintSet,
                           rrs_set: ConstraintSet, path: Callable[[Any], Any]) -> Fig1Model:
     """The Fig. 1 controller alone: every box of `build_fig1` but the robot, as a diagram
-    with exposed ports (what `fmus.export.export_fmu` turns into an FMU).
+    with exposed ports (what `diagrams.export.export_fmu` turns into an FMU).
 
     The robot's sensors (the T_R zero-order holds of eq (1)'s q and q̇) stay inside: they
     sample the controller's inputs, as they sample the robot's state in `build_fig1`; the

@@ -1,9 +1,9 @@
 """The Fig. 1 loop closed around a separate controller: the controller of
 `diagrams.fig1.builder.build_fig1_controller` (as a sub-diagram, or as the FMU that
-`fmus.export.export_fmu` made of it) and a robot block (native, or a plant FMU).
+`diagrams.export.export_fmu` made of it) and a robot block (native, or a plant FMU).
 
-A co-simulation FMU exported by `fmus.export` sees its inputs one base tick late (docs/fmu.md,
-"Exporting an FMU"): at the communication point t it returns the diagram's outputs at t
+A co-simulation FMU exported by `diagrams.export` sees its inputs one base tick late
+(docs/compiled.md, "Exporting an FMU"): at the communication point t it returns the diagram's outputs at t
 computed with the inputs of the previous communication point. `controller_loop(...,
 delay=T)` builds the native diagram with exactly these semantics (unit delays of one base
 tick T on the measured q, q̇, starting from the robot's initial state), which the FMU loop

@@ -1,6 +1,6 @@
 /*
  * smcosim: FMI 2.0 co-simulation wrapper around a diagram fused by the compiled mode
- * (fmus/export.py generates the two files included below and compiles this one translation
+ * (diagrams/export/fmu.py generates the two files included below and compiles this one translation
  * unit against the FMI 2.0 headers that fmpy ships).
  *
  *   smc_ticks.c         : CasADi C code of one function per tick pattern,
@@ -9,7 +9,7 @@
  *   smc_export_model.h  : sizes, GUID, base tick, the tick-pattern table, where each input
  *                         sits in S, start values, variable names (for messages)
  *
- * Semantics (docs/fmu.md, "Exporting an FMU"): the diagram's schedule runs unchanged on its
+ * Semantics (docs/compiled.md, "Exporting an FMU"): the diagram's schedule runs unchanged on its
  * base tick h0 inside the FMU. doStep(t, N h0) runs the N ticks of the step, the first with
  * the inputs of the previous communication point and the other N-1 with those set for this
  * step (held over the step), then evaluates the outputs of the tick at t + N h0 with these

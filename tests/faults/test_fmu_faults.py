@@ -187,7 +187,7 @@ def test_corrupted_cached_plant_fmu_is_removed_and_rebuilt(tmp_path, monkeypatch
     assert FMUBlock(path, mode="me").nx == 2
 
 
-# -- exporting a diagram as an FMU (fmus.export) -------------------------------------------
+# -- exporting a diagram as an FMU (diagrams.export) -------------------------------------------
 def _exportable(fn=None, period=0.0005):
     from blocks import FunctionBlock, ZeroOrderHold
 
@@ -202,8 +202,8 @@ def _exportable(fn=None, period=0.0005):
 
 
 def test_export_refuses_a_step_that_is_not_a_multiple_of_the_base_tick(tmp_path):
+    from diagrams.export import export_fmu
     from fmus import FMUExportError
-    from fmus.export import export_fmu
 
     with pytest.raises(FMUExportError, match=r"communication step 0\.00075 s .* base tick "
                                              r"0\.0005 s"):
@@ -213,8 +213,8 @@ def test_export_refuses_a_step_that_is_not_a_multiple_of_the_base_tick(tmp_path)
 
 def test_export_refuses_a_diagram_without_outputs_or_with_a_bad_start(tmp_path):
     from blocks import ZeroOrderHold
+    from diagrams.export import export_fmu
     from fmus import FMUExportError
-    from fmus.export import export_fmu
 
     d = Diagram("mute")
     d.add(sensor=ZeroOrderHold(1, period=0.005))
@@ -230,7 +230,7 @@ def test_export_refuses_a_diagram_without_outputs_or_with_a_bad_start(tmp_path):
 
 def test_export_names_a_block_that_does_not_trace(tmp_path):
     from blocks.core import NotTraceableError
-    from fmus.export import export_fmu
+    from diagrams.export import export_fmu
 
     d = _exportable(lambda t, x: x if x[0] > 0 else -x)
     with pytest.raises(NotTraceableError, match=r"block 'ctl\.law' \(FunctionBlock\)"):
@@ -240,7 +240,7 @@ def test_export_names_a_block_that_does_not_trace(tmp_path):
 def test_non_finite_output_in_dostep_is_an_fmi_error_naming_the_output(tmp_path):
     import numpy as np
 
-    from fmus.export import export_fmu
+    from diagrams.export import export_fmu
 
     path = export_fmu(_exportable(lambda t, x: 1.0 / x), tmp_path / "inv.fmu", step=0.005,
                       input_start={"x": 1.0})

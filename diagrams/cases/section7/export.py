@@ -3,7 +3,7 @@
 `controller` gives the Fig. 1 controller of the case study (`build_section7_controller`: every
 box but the robot; inputs ``q``, ``qd``, outputs ``tau`` and the analysis' signals) with the
 start values of its inputs (the robot's initial state of Section 7.3 (xiii)); `CONTROLLER_STEP`
-is its communication step, the algorithms' period T_s (the base tick). docs/fmu.md
+is its communication step, the algorithms' period T_s (the base tick). docs/compiled.md
 ("Exporting an FMU") says why the step is T_s and what the closed loop with the PUMA-560 FMU
 reproduces.
 """

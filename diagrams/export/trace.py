@@ -7,7 +7,7 @@ wrote there), and the interpreted simulator's schedule of the whole is fused by
 becomes one function ``tick_p(S) -> (S', y)`` of the fused vector ``S = [k, X, Xd, V]``,
 where ``y`` are the exposed outputs' values at that tick; the C wrapper
 (``fmus/c/smc_fmi2_export.c``) runs the ticks of a communication step, writing the FMU's
-inputs into the `HeldInput` states between them (see `fmus.export`).
+inputs into the `HeldInput` states between them (see `diagrams.export.fmu`).
 """
 
 from __future__ import annotations
@@ -21,12 +21,12 @@ import casadi as ca
 import numpy as np
 
 from blocks.core import Block, Output, as_period
-from diagrams.compiled.fuse import Layout, tick_function, tick_pattern
-from diagrams.diagram import Diagram
-from diagrams.schedule import base_tick
-from diagrams.simulator import Simulator
+from fmus.errors import FMUExportError
 
-from .errors import FMUExportError
+from ..compiled.fuse import Layout, tick_function, tick_pattern
+from ..diagram import Diagram
+from ..schedule import base_tick
+from ..simulator import Simulator
 
 __all__ = ["HeldInput", "Traced", "base_of", "trace_export", "variable_names"]
 
@@ -160,6 +160,10 @@ def trace_export(diagram: Diagram, step: Any, dt: Any = None,
         sim = Simulator(wrap, dt=base, log=None, progress=False)
     inner = _inner_name(diagram)
     lay = Layout(sim, lambda: _tick0(wrap, base), [f"{inner}.{n}" for n in tunable])
+    if lay.streams:
+        names = [lay.entries[bi].name for bi in lay.streams]
+        raise FMUExportError(f"{where}: block(s) {names} draw per-firing values (a stream, "
+                             "e.g. sensor noise), which an exported FMU has no source for")
     slots = {f"{e.name}.{p.name}": e.o0 + j for e in sim.entries
              for j, p in enumerate(e.block.outputs)}
     aliases = dict(sim._aliases)
@@ -235,7 +239,7 @@ def _logged(lay: Layout, slots: list[int]) -> list[int]:
 def _with_outputs(lay: Layout, tick: ca.Function, slots: list[int], p: int) -> ca.Function:
     """``(S, P) -> (S', y)``: the tick with the exposed outputs gathered into one column."""
     S, P = ca.MX.sym("S", lay.size), ca.MX.sym("P", lay.n_tunable)
-    res = tick.call([S, P])
+    res = tick.call([S, P, ca.MX(0, 1)])  # no streams (refused by trace_export)
     S1, logs = res[0], dict(zip(_logged(lay, slots), res[2:], strict=True))
     parts = [S1[lay.held[s][0]:lay.held[s][0] + lay.held[s][1]] if s in lay.held
              else ca.vec(logs[s]) for s in slots]

@@ -4,7 +4,7 @@
 `export_fmu(diagram, path, step=...)`:
 
 1. wraps the diagram and fuses its schedule exactly as the compiled mode does
-   (`fmus.export_trace`, `diagrams.compiled.fuse`): one CasADi function per tick pattern,
+   (`diagrams.export.trace`, `diagrams.compiled.fuse`): one CasADi function per tick pattern,
    the multirate schedule kept on the diagram's base tick;
 2. generates their C, the tables the wrapper needs and ``modelDescription.xml`` (inputs,
    outputs, tunable parameters; `fmus.export_md`);
@@ -37,9 +37,8 @@ import casadi as ca
 
 from blocks.cache import fetch, key_of
 from blocks.compiled import cache_dir
-from diagrams.diagram import Diagram
-
-from .build import (
+from fmus.build import (
+    EXPORT_SOURCE,
     FMU_CFLAGS,
     SHARED_SOURCES,
     compile_library,
@@ -48,14 +47,13 @@ from .build import (
     fmu_path,
     wrapper_text,
 )
-from .errors import FMUBuildError, FMUExportError
-from .export_md import export_model_description, export_tables
-from .export_trace import Traced, base_of, trace_export, variable_names
+from fmus.errors import FMUBuildError, FMUExportError
+from fmus.export_md import export_model_description, export_tables
 
-__all__ = ["EXPORT_SOURCE", "export_fmu", "main_export_fmu"]
+from ..diagram import Diagram
+from .trace import Traced, base_of, trace_export, variable_names
 
-#: The project's FMI 2.0 co-simulation wrapper of an exported diagram.
-EXPORT_SOURCE = Path(__file__).with_name("c") / "smc_fmi2_export.c"
+__all__ = ["export_fmu", "main_export_fmu"]
 
 _GUID_NAMESPACE = uuid.UUID("3b0f2c55-1f7e-4f0e-8d4c-2a9a6c1e7d21")
 
@@ -97,7 +95,7 @@ class _Sources:
         self.xml = export_model_description(
             model_identifier, self.guid, self.names, tr.input_start, p_start, step=step,
             base=float(tr.base), description=description)
-        from .plant import compiler_identity
+        from fmus.plant import compiler_identity
 
         cc_path, cc_version = compiler_identity(self.compiler)
         self.key = key_of(self.ticks_c, self.tables, self.xml, wrapper_text(EXPORT_SOURCE),
