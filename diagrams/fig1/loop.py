@@ -3,11 +3,11 @@
 `diagrams.export.export_fmu` made of it) and a robot block (native, or a plant FMU).
 
 A co-simulation FMU exported by `diagrams.export` sees its inputs one base tick late
-(docs/compiled.md, "Exporting an FMU"): at the communication point t it returns the diagram's outputs at t
-computed with the inputs of the previous communication point. `controller_loop(...,
-delay=T)` builds the native diagram with exactly these semantics (unit delays of one base
-tick T on the measured q, q̇, starting from the robot's initial state), which the FMU loop
-reproduces to rounding; `delay=None` closes the loop directly.
+(docs/compiled.md, "Exporting an FMU"): at the communication point t it returns the
+diagram's outputs at t computed with the inputs of the previous communication point.
+`controller_loop(..., delay=T)` builds the native diagram with exactly these semantics (unit
+delays of one base tick T on the measured q, q̇, starting from the robot's initial state),
+which the FMU loop reproduces to rounding; `delay=None` closes the loop directly.
 
 `LoopAnalysis` is `diagrams.fig1.analysis.Fig1Analysis` reading the controller's exposed
 outputs (``controller.lam``, ``controller.phi_rr``, ...) and the robot's ``robot.q``,
