@@ -1,0 +1,130 @@
+"""The Section 7 controller exported as an FMU and closed around the PUMA-560 plant FMU
+(docs/compiled.md, "The Section 7 controller as an FMU").
+
+- In our simulator (two `FMUBlock`s, co-simulation, 0.5 ms): the whole run reproduces the
+  native diagram with the same semantics (`controller_loop(..., delay=T_s)`): the same
+  t_finish and constraint intervals (`LoopAnalysis`), q to 1e-9.
+- In libcosim (the Open Simulation Platform's engine, `libcosimpy`), the same two FMUs for
+  0.5 s give our trajectory to 1e-9.
+- `fmpy validate` finds no problem in the exported FMU.
+"""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from blocks.robot.plant import RobotPlant
+from diagrams import Simulator
+from diagrams.cases.section7 import Section7Params
+from diagrams.cases.section7.export import CONTROLLER_STEP, controller, initial_state
+from diagrams.cases.section7.params import build_section7_controller
+from diagrams.cases.section7.puma560 import puma560
+from diagrams.export import export_fmu
+from diagrams.fig1.loop import LoopAnalysis, controller_loop
+from fmus import FMUBlock
+from fmus.plant import cached_plant_fmu, plant_fmu_block
+
+DOC = Path(__file__).resolve().parents[1] / "docs" / "compiled.md"
+
+
+@pytest.fixture(scope="module")
+def fmus_built(tmp_path_factory):
+    d, start = controller()
+    ctl = export_fmu(d, tmp_path_factory.mktemp("s7") / "controller.fmu", step=CONTROLLER_STEP,
+                     input_start=start)
+    return ctl, cached_plant_fmu(puma560())
+
+
+def _fmu_loop(ctl_path):
+    q0, _ = initial_state()
+    return controller_loop(FMUBlock(ctl_path, period=CONTROLLER_STEP),
+                           plant_fmu_block(puma560(), q0=q0, mode="cs",
+                                           period=CONTROLLER_STEP), q0)
+
+
+def _run(diagram, t_end=60.0):
+    lam_end = Section7Params().lam_end
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the u+ bound reports of the native laws
+        return Simulator(diagram, progress=False).run(
+            t_end, until=("controller.lam", lambda v: v[0] >= lam_end))
+
+
+def _intervals(numbers):
+    rrs = {k: v for k, v in numbers["rrs"].items() if k != "simultaneous"}
+    return {k: v["active_intervals"] for k, v in {**numbers["pca"], **rrs}.items()}
+
+
+def test_fmu_loop_reproduces_the_native_run_with_the_same_sampling(fmus_built):
+    model = build_section7_controller()
+    fmu = _run(_fmu_loop(fmus_built[0]))
+    q0, _ = initial_state()
+    native = _run(controller_loop(model.diagram, RobotPlant(puma560(), q0=q0), q0,
+                                  delay=CONTROLLER_STEP))
+    a, b = LoopAnalysis(model, fmu).numbers(), LoopAnalysis(model, native).numbers()
+    assert a["finished"] and b["finished"]
+    assert abs(a["t_finish"] - b["t_finish"]) < 1e-6
+    assert _intervals(a) == _intervals(b)
+    assert sum(len(v) for v in _intervals(a).values()) > 100  # constraints were active
+    assert fmu["robot.q"].shape == native["robot.q"].shape
+    assert np.abs(fmu["robot.q"] - native["robot.q"]).max() < 1e-9
+    # the numbers docs/compiled.md quotes for this run
+    row = next(ln for ln in DOC.read_text().splitlines() if ln.startswith("| controller FMU"))
+    assert float(re.findall(r"[\d.]+", row.split("|")[2])[0]) == a["t_finish"]
+
+
+def test_exported_controller_passes_fmpy_validate(fmus_built):
+    out = subprocess.run([sys.executable, "-m", "fmpy.cli", "validate", str(fmus_built[0])],
+                         capture_output=True, text=True, check=False)
+    assert "No problems found" in out.stdout, out.stdout + out.stderr
+
+
+def _libcosim_run(ctl_path, plant_path, steps):
+    """The two FMUs in libcosim's fixed-step master; q of the robot after each step."""
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    log_output_level(CosimLogLevel.ERROR)  # its FMI library logs every call at debug level
+
+    ex = CosimExecution.from_step_size(step_size=round(CONTROLLER_STEP * 1e9))
+    ctl = ex.add_local_slave(CosimLocalSlave(fmu_path=str(ctl_path), instance_name="ctl"))
+    rob = ex.add_local_slave(CosimLocalSlave(fmu_path=str(plant_path), instance_name="robot"))
+    refs = {s: {v.name.decode(): v.reference for v in ex.slave_variables(s)} for s in (ctl, rob)}
+    q0, _ = initial_state()
+    for i, v in enumerate(q0):
+        assert ex.real_initial_value(rob, refs[rob][f"q0[{i + 1}]"], float(v))
+    for i in range(1, 7):
+        for name in (f"q[{i}]", f"qd[{i}]"):
+            assert ex.connect_real_variables(rob, refs[rob][name], ctl, refs[ctl][name]) == 0
+        assert ex.connect_real_variables(ctl, refs[ctl][f"tau[{i}]"], rob,
+                                         refs[rob][f"tau[{i}]"]) == 0  # 0: connected
+    obs = CosimObserver.create_last_value()
+    ex.add_observer(obs)
+    q_refs = [refs[rob][f"q[{i}]"] for i in range(1, 7)]
+    out = []
+    for _ in range(steps):
+        assert ex.step()
+        out.append(obs.last_real_values(rob, q_refs))
+    return np.array(out)
+
+
+def test_libcosim_runs_the_same_loop_to_1e_9(fmus_built):
+    steps = 1000  # 0.5 s of the Section 7 run
+    theirs = _libcosim_run(*fmus_built, steps)
+    ours = _run(_fmu_loop(fmus_built[0]), t_end=steps * CONTROLLER_STEP)["robot.q"]
+    assert ours.shape == (steps + 1, 6) and theirs.shape == (steps, 6)
+    assert np.abs(ours[1:] - q0_moved(ours)).max() > 1e-3  # the robot moved
+    assert np.abs(theirs - ours[1:]).max() < 1e-9
+
+
+def q0_moved(q: np.ndarray) -> np.ndarray:
+    return np.broadcast_to(q[0], q[1:].shape)
