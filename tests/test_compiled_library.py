@@ -28,7 +28,7 @@ from blocks import (
     TimeFunction,
     TransportDelay,
 )
-from blocks.core import NotTraceableError
+from blocks.core import NotTraceableError, ParameterError
 from blocks.library.lookup import LookupRangeError
 from blocks.symbolic import check_traceable
 from diagrams import Diagram, NonFiniteValueError, Simulator
@@ -75,7 +75,7 @@ def library_diagram() -> Diagram:
     )
     for kind in KINDS:
         for ext in ("hold", "linear"):
-            if not (ext == "linear" and kind in ("previous", "next")):  # NaN beyond, below
+            if not (ext == "linear" and kind in ("previous", "next")):  # refused
                 d.add(**{f"lut_{kind}_{ext}": LookupTable(BP, VAL, n=nq, kind=kind,
                                                           extrapolate=ext, period=T)})
     d.add(lut_prev_err=LookupTable(BP, VAL, n=nq, kind="previous", period=T))
@@ -209,7 +209,12 @@ def test_hybrid_blocks_refused_by_name():
 @pytest.mark.parametrize("extrapolate", ["error", "hold", "linear"])
 def test_lookup_symbolic_equals_numeric_everywhere(kind, extrapolate):
     """At and one float either side of every breakpoint and midpoint, and beyond the table:
-    the numeric value, or +inf where the numeric block has none (refused, or NaN)."""
+    the numeric value, or +inf where the numeric block refuses the query. A step kind with
+    linear extrapolation (no value on one side of the table) is refused when built."""
+    if extrapolate == "linear" and kind in ("previous", "next"):
+        with pytest.raises(ParameterError, match=f"'extrapolate' 'linear'.*{kind!r}"):
+            LookupTable(BP, VAL, kind=kind, extrapolate=extrapolate)
+        return
     lut = LookupTable(BP, VAL, kind=kind, extrapolate=extrapolate)
     f = check_traceable(lut)["output"]
     mids = [(a + b) / 2 for a, b in zip(BP[:-1], BP[1:], strict=True)]
@@ -226,5 +231,4 @@ def test_lookup_symbolic_equals_numeric_everywhere(kind, extrapolate):
         else:
             tol = 1e-14 * max(1.0, abs(num)) if kind == "cubic" else 0.0
             assert abs(sym - num) <= tol, (q, sym, num)
-    assert (lut.symbolic_failure is None) == (extrapolate == "hold" or (
-        extrapolate == "linear" and kind not in ("previous", "next")))
+    assert (lut.symbolic_failure is None) == (extrapolate != "error")

@@ -33,7 +33,8 @@ class LookupTable(Block):
     "previous", "next" or "cubic"). A query outside ``[breakpoints[0], breakpoints[-1]]``
     is an error (`LookupRangeError`, reported by the simulator with the block, time and
     input) unless an extrapolation mode is chosen: ``"hold"`` keeps the end values,
-    ``"linear"`` extends the end segments. Nothing is clipped silently.
+    ``"linear"`` extends the end segments (refused for "previous" and "next", which have no
+    value below, resp. above, the table). Nothing is clipped silently.
 
     The compiled mode evaluates the same interpolant in closed form (docs/compiled.md); a
     query the numeric block refuses gives +inf there, and the compiled run stops with a
@@ -76,6 +77,12 @@ class LookupTable(Block):
         if kind == "cubic" and bp.size < 4:
             raise ParameterError("LookupTable: parameter 'kind' 'cubic' needs >= 4 breakpoints")
         self.extrapolate = check_choice("LookupTable", "extrapolate", extrapolate, EXTRAPOLATION)
+        if extrapolate == "linear" and kind in ("previous", "next"):
+            side = "below" if kind == "previous" else "above"
+            raise ParameterError(
+                f"LookupTable: parameter 'extrapolate' 'linear' is undefined for kind {kind!r}, "
+                f"which has no value {side} the table (scipy returns NaN there); choose "
+                "'hold' or 'error'")
         self._lo, self._hi = float(bp[0]), float(bp[-1])
         fill = "extrapolate" if extrapolate == "linear" else np.nan
         self._f = interp1d(bp, self.values, kind=kind, bounds_error=False, fill_value=fill,
@@ -102,30 +109,21 @@ class LookupTable(Block):
         if self.extrapolate == "error":
             return (f"a query outside the table {rng} (extrapolate='error'; the interpreted "
                     "run raises LookupRangeError there)")
-        if self.extrapolate == "linear" and self.kind in ("previous", "next"):
-            side = "below" if self.kind == "previous" else "above"
-            return f"a query {side} the table {rng}, where kind {self.kind!r} has no value"
         return None
 
     def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
-        """The interpolant in closed form; +inf where the numeric block has no value.
+        """The interpolant in closed form; +inf where the numeric block refuses the query.
 
-        A query the numeric block refuses (outside the table with ``extrapolate="error"``)
-        or answers with NaN (below the table for "previous", above it for "next", with
-        ``extrapolate="linear"``) gives +inf: the compiled run then stops with a
-        `NonFiniteValueError` naming this output and `symbolic_failure`.
+        A query outside the table with ``extrapolate="error"`` gives +inf: the compiled run
+        then stops with a `NonFiniteValueError` naming this output and `symbolic_failure`.
         """
         q = u[0]
         if self.extrapolate == "hold":
             q = ca.fmin(ca.fmax(q, self._lo), self._hi)
         y = _PIECEWISE[self.kind](self, q)
-        no_value = {"error": ca.logic_or(q < self._lo, q > self._hi)}
-        if self.extrapolate == "linear" and self.kind == "previous":
-            no_value["linear"] = q < self._lo
-        elif self.extrapolate == "linear" and self.kind == "next":
-            no_value["linear"] = q > self._hi
-        cond = no_value.get(self.extrapolate)
-        return y if cond is None else ca.if_else(cond, ca.inf, y)
+        if self.extrapolate != "error":
+            return y
+        return ca.if_else(ca.logic_or(q < self._lo, q > self._hi), ca.inf, y)
 
 
 def _chain(q: Any, conds: list[tuple[float, Any]], last: Any, strict: bool) -> Any:
