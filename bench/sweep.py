@@ -1,14 +1,18 @@
 """Sweep throughput on Dask: N Section 7 runs serially and on a LocalCluster, and whether the
 client's memory grows with the number of points.
 
-    python bench/sweep.py [--points 16] [--workers 2] [--json]
+    python bench/sweep.py [--points 16] [--workers 2] [--mode compiled|interpreted] [--json]
 
+The points run `GainStudy` in ``--mode`` (default compiled, what the study uses; docs/sweeps.md).
 Serial: the points one after another in this process (target built and warmed first).
 Dask: the same points through `run_sweep` on a LocalCluster of ``--workers`` processes whose
 targets are built and warmed before the clock starts (what a long sweep amortises anyway).
 ``speedup`` = serial_s / dask_s; ``overhead_pct`` = how much longer the Dask sweep took than
 the points' own run times (measured on the workers) divided over the workers: scheduling,
 transfers, writing the table and load imbalance, in % of that ideal time.
+``per_point_cpu_s_*``: the worker's CPU seconds per point (`cpu_s` of the table), and
+``cores_used`` = the workers' CPU seconds / ``dask_s``: on a machine shared with other work
+the points run as fast per CPU second as serially but get fewer cores than ``--workers``.
 
 Memory: sweeps of many tiny points (the demo PD loop) through the same client; the client's
 resident memory after each, and the growth per point between the small and the large one.
@@ -22,16 +26,18 @@ import os
 import tempfile
 import time
 import warnings
+from typing import Any
 
 import numpy as np
 
 
-def section7_spec(points: int):
+def section7_spec(points: int, mode: str = "compiled"):
     from diagrams.sweep import SweepSpec
 
     return SweepSpec("diagrams.cases.section7.studies:GainStudy",
                      grid={"u_SMp": [round(float(u), 4) for u in np.linspace(0.12, 0.2, points)]},
-                     metrics=["t_finish", "tracking_error_after.max"], name="bench")
+                     fixed={"mode": mode}, metrics=["t_finish", "tracking_error_after.max"],
+                     name="bench")
 
 
 def warm(spec) -> None:
@@ -43,7 +49,7 @@ def warm(spec) -> None:
         target_instance(spec)({"u_SMp": 0.15}, 0)
 
 
-def serial(spec) -> tuple[float, list[float]]:
+def serial(spec) -> tuple[float, Any]:
     from diagrams.sweep import read_table, run_sweep
 
     warm(spec)
@@ -51,10 +57,10 @@ def serial(spec) -> tuple[float, list[float]]:
         t0 = time.perf_counter()
         run_sweep(spec, tmp, workers=0, progress=False)
         wall = time.perf_counter() - t0
-        return wall, read_table(tmp).wall_s.tolist()
+        return wall, read_table(tmp)
 
 
-def on_dask(spec, client) -> tuple[float, list[float]]:
+def on_dask(spec, client) -> tuple[float, Any]:
     from diagrams.sweep import read_table, run_sweep
 
     client.run(warm, spec)
@@ -62,7 +68,7 @@ def on_dask(spec, client) -> tuple[float, list[float]]:
         t0 = time.perf_counter()
         run_sweep(spec, tmp, client=client, progress=False)
         wall = time.perf_counter() - t0
-        return wall, read_table(tmp).wall_s.tolist()
+        return wall, read_table(tmp)
 
 
 def client_memory(client, sizes: tuple[int, ...]) -> dict[str, float]:
@@ -91,22 +97,27 @@ def main() -> None:
     ap.add_argument("--points", type=int, default=16)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--memory-sizes", type=int, nargs="+", default=[200, 1000])
+    ap.add_argument("--mode", choices=("compiled", "interpreted"), default="compiled")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     from distributed import Client, LocalCluster
 
-    spec = section7_spec(args.points)
-    serial_s, serial_runs = serial(spec)
+    spec = section7_spec(args.points, args.mode)
+    serial_s, serial_rows = serial(spec)
     with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
                       dashboard_address=":0") as cluster, Client(cluster) as client:
-        dask_s, runs = on_dask(spec, client)
+        dask_s, rows = on_dask(spec, client)
         memory = client_memory(client, tuple(args.memory_sizes))
-    ideal = sum(runs) / args.workers
-    out = {"points": args.points, "workers": args.workers, "serial_s": round(serial_s, 2),
-           "dask_s": round(dask_s, 2), "speedup": round(serial_s / dask_s, 3),
+    ideal = rows.wall_s.sum() / args.workers
+    out = {"points": args.points, "workers": args.workers, "mode": args.mode,
+           "serial_s": round(serial_s, 2), "dask_s": round(dask_s, 2),
+           "speedup": round(serial_s / dask_s, 3),
            "overhead_pct": round(100 * (dask_s - ideal) / ideal, 2),
-           "per_point_s_serial": round(float(np.mean(serial_runs)), 3),
-           "per_point_s_on_workers": round(float(np.mean(runs)), 3),
+           "per_point_s_serial": round(float(serial_rows.wall_s.mean()), 3),
+           "per_point_s_on_workers": round(float(rows.wall_s.mean()), 3),
+           "per_point_cpu_s_serial": round(float(serial_rows.cpu_s.mean()), 3),
+           "per_point_cpu_s_on_workers": round(float(rows.cpu_s.mean()), 3),
+           "cores_used": round(float(rows.cpu_s.sum()) / dask_s, 2),
            "load_average_1min": round(os.getloadavg()[0], 2), **memory}
     if args.json:
         print(json.dumps(out, indent=1))

@@ -170,9 +170,9 @@ def _metrics_close(a, b, tol=1e-9):
 def test_studies_compiled_give_the_interpreted_table(tmp_path, target, grid, fixed):
     """The studies run compiled (tunable amplitudes / plant theta, noise as a seeded stream):
     the same table as the interpreted runs, every metric to 1e-9, on 1.5 s runs (the PCA and
-    RRS constraints are active from 0.45 s). In some perturbed runs three RRS constraints get
-    active by 1.5 s, beyond the compiled bound's closed forms: those points ran interpreted,
-    and say so."""
+    RRS constraints are active from 0.45 s). In some perturbed runs three RRS side planes get
+    active at once by 1.5 s, more than the two degrees of redundancy: their gradients are
+    dependent, and the compiled bound says so as the numeric one does (no fallback)."""
     from diagrams.sweep import SweepSpec
 
     metrics = ["t_finish", "tracking_error_after.max", "tracking_error_after.rms",
@@ -191,17 +191,42 @@ def test_studies_compiled_give_the_interpreted_table(tmp_path, target, grid, fix
             run_sweep(spec, tmp_path / mode, workers=0, progress=False)
         tables[mode] = read_table(tmp_path / mode)
     comp, interp = tables["compiled"], tables["interpreted"]
-    assert (interp["study.compiled"] == 0).all()
-    fell_back = comp["study.compiled"] == 0
-    if target == "GainStudy":
-        assert not fell_back.any()
-    else:  # the points whose bound went beyond the closed forms ran interpreted
-        said = comp.warnings.str.contains("this point ran interpreted")
-        assert list(said) == list(fell_back) and 0 < fell_back.sum() < len(comp)
+    assert (interp["study.compiled"] == 0).all() and (comp["study.compiled"] == 1).all()
+    if target == "RobustnessStudy":  # three side planes at once: transversality fails
+        assert comp.warnings.str.contains(r"\(p4f, p5f, p6f\)").any()
     _metrics_close(comp.drop(columns="study.compiled"), interp.drop(columns="study.compiled"))
     varied = ["tracking_error_after.max", "study.chattering_rrs_total_variation_per_s"]
     assert tables["compiled"][varied].nunique().min() > 1  # the points differ
     assert list(tables["compiled"].seed) == list(tables["interpreted"].seed)
+
+
+def test_study_point_beyond_the_compiled_bound_runs_interpreted():
+    """A compiled run stopped by a non-finite u+ bound (active constraints between three and
+    the rank, beyond the compiled closed forms) runs again interpreted, and says so."""
+    from diagrams.cases.section7.studies import GainStudy
+    from diagrams.errors import NonFiniteValueError
+
+    study = GainStudy(t_max=0.6)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ok = study({"u_SMp": 0.2}, 0)
+    model, sim = study._models[0.0005]
+    assert ok.summary["study"]["compiled"] == 1.0
+
+    def stops(*args, message="non-finite value in output 'pca.law.bound' of block 'pca.law' "
+              "at t=0.5 s (compiled mode)", **kwargs):
+        raise NonFiniteValueError(message, message.split("'")[3], 0.5)
+
+    sim.sim.run = stops
+    with pytest.warns(RuntimeWarning, match="'pca.law.bound'.*this point ran interpreted"):
+        again = study({"u_SMp": 0.2}, 0)
+    assert again.summary["study"]["compiled"] == 0.0
+    for key in ("t_finish", "tracking_error_after"):
+        assert again.summary[key] == pytest.approx(ok.summary[key], rel=1e-9)
+    sim.sim.run = lambda *a, **k: stops(message="non-finite value in output 'robot.q' of "
+                                        "block 'robot'")
+    with pytest.raises(NonFiniteValueError, match="robot.q"):  # any other: raised
+        study({"u_SMp": 0.2}, 0)
 
 
 def test_gain_study_example_reduced(tmp_path):

@@ -20,7 +20,7 @@ from diagrams.sweep import SpecError, SweepProgress, SweepSpec, read_table, run_
 from diagrams.sweep.demo import PDLoop
 
 ROOT = Path(__file__).resolve().parents[1]
-VOLATILE = ["wall_s", "worker", "traceback"]  # where and how fast, not what
+VOLATILE = ["wall_s", "cpu_s", "worker", "traceback"]  # where and how fast, not what
 
 
 def demo_spec(**kw) -> SweepSpec:
@@ -118,7 +118,7 @@ def test_metrics_are_those_of_the_run_itself(serial_table):
     assert row["pd.final_error"] == res.summary["pd"]["final_error"]
     assert row["overshoot"] == res.summary["pd"]["peak"] - 1.0
     assert set(df.columns) >= {"point", "key", "seed", "kp", "kd", "noise", "status", "error",
-                               "wall_s", "worker"}
+                               "wall_s", "cpu_s", "worker"}
 
 
 def test_unknown_metric_fails_the_point_with_its_name(tmp_path):

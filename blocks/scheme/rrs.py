@@ -216,7 +216,10 @@ class RRSSwitchingLaw(BoundReporting, Block):
             return ca.mtimes(B.T, k), phi, 0.0, 1.0
         jpinv = ca.reshape(u[3], self.m, self.n).T
         F, gram, active = self._bound._f(u[0], u[1], B, ca.mtimes(jpinv, u[4]), u[5])
-        bound, trans = symbolic_bound(F, gram, active, None, self._bound.grad_tol,
+        # rank B <= n - m (its columns beyond the degrees of redundancy are zero): with more
+        # active constraints the projected Gram matrix is singular, and the numeric
+        # eigenvalue test (eig_min <= rtol eig_max, rtol >> roundoff) always fails there
+        bound, trans = symbolic_bound(F, gram, active, self.n - self.m, self._bound.grad_tol,
                                       self._bound.rtol)
         return ca.mtimes(B.T, k), phi, bound, trans
 

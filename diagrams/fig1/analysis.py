@@ -24,6 +24,7 @@ import numpy as np
 
 from ..results import Results
 from .builder import Fig1Model
+from .rows import map_rows
 
 __all__ = ["SIGNALS", "Fig1Analysis", "runs", "intervals", "episodes", "first_true",
            "held", "sigma_along", "ERROR_BEFORE", "ERROR_AFTER"]
@@ -89,7 +90,7 @@ def held(res: Results, name: str, t: np.ndarray) -> np.ndarray:
 def sigma_along(cset: Any, X: np.ndarray) -> np.ndarray:
     """σ_i of a `ConstraintSet` at every row of ``X`` (N, n) -> (N, N_constraints)."""
     f = ca.Function("sigma_along", [cset.x], [cset.sigma_sx])
-    return np.array(f.map(len(X), "thread", 2)(np.asarray(X).T)).T
+    return map_rows(f, X)[0].T
 
 
 def _max0(x: np.ndarray) -> float:
@@ -148,7 +149,7 @@ class Fig1Analysis:
     def along(self, *exprs: Any) -> list[np.ndarray]:
         """SX expressions of the task's ``q`` evaluated at every row of `q` (one array each)."""
         f = ca.Function("along", [self.model.task.q], list(exprs))
-        return [np.array(v) for v in f.map(len(self.t), "thread", 2)(self.q.T)]
+        return map_rows(f, self.q)
 
     @cached_property
     def _p_and_jacobian(self) -> tuple[np.ndarray, np.ndarray]:

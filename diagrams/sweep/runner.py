@@ -104,7 +104,7 @@ def _on_dask(spec: SweepSpec, todo: list[Point], out: str, client: Any,
         except Exception as exc:  # the worker died (KilledWorker, ...): the point failed
             row = {"point": pt.index, "key": pt.key, "seed": pt.seed, **pt.params,
                    "status": "failed", "error": f"{type(exc).__name__}: {exc}",
-                   "traceback": "", "wall_s": None, "worker": ""}
+                   "traceback": "", "wall_s": None, "cpu_s": None, "worker": ""}
         fut.release()
         record(row)
         nxt = next(queue, None)

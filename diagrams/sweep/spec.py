@@ -38,7 +38,7 @@ __all__ = ["Point", "SweepSpec", "SpecError", "resolve", "project_version"]
 
 #: Columns every row has; parameter and metric names must differ from them.
 RESERVED = ("point", "key", "seed", "status", "error", "traceback", "warnings", "wall_s",
-            "worker", "version", "results_file")
+            "cpu_s", "worker", "version", "results_file")
 _DISTS = {"normal": ("loc", "scale"), "uniform": ("low", "high"), "lognormal": ("mean", "sigma")}
 
 

@@ -90,10 +90,12 @@ def run_point(spec: SweepSpec, point: Point, out_dir: str | None = None) -> dict
     dict
         ``point, key, seed``, the parameters, the metrics, ``status`` (``"ok"`` or
         ``"failed"``), ``error`` and ``traceback`` (empty when ok), ``warnings`` (the run's
-        warnings, one per line: they are recorded, not printed), ``wall_s``, ``worker``,
+        warnings, one per line: they are recorded, not printed), ``wall_s``, ``cpu_s`` (the
+        worker process's CPU time over the point: below ``wall_s`` when the machine is
+        shared), ``worker``,
         ``results_file`` (when the spec keeps results).
     """
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     row: dict[str, Any] = {"point": point.index, "key": point.key, "seed": point.seed,
                            **point.params}
     caught: list[warnings.WarningMessage] = []
@@ -119,5 +121,6 @@ def run_point(spec: SweepSpec, point: Point, out_dir: str | None = None) -> dict
     row["warnings"] = "\n".join(dict.fromkeys(
         f"{w.category.__name__}: {w.message}" for w in caught))
     row["wall_s"] = time.perf_counter() - t0
+    row["cpu_s"] = time.process_time() - c0
     row["worker"] = worker_name()
     return row
