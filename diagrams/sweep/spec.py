@@ -23,6 +23,7 @@ callable) of the run's `Results`, returning a number or a dict of numbers.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib
 import itertools
@@ -78,13 +79,19 @@ def project_version() -> str:
     """The project's version (pyproject.toml beside the package, else installed metadata)."""
     pyproject = Path(__file__).resolve().parents[2] / "pyproject.toml"
     if pyproject.exists():
-        return str(tomllib.loads(pyproject.read_text())["project"]["version"])
+        return _pyproject_version(str(pyproject), pyproject.stat().st_mtime_ns)
     from importlib.metadata import PackageNotFoundError, version
 
     try:
         return version("smcosim")
     except PackageNotFoundError:
         return "unknown"
+
+
+@functools.lru_cache(maxsize=4)
+def _pyproject_version(path: str, mtime_ns: int) -> str:
+    """The version in ``path`` (parsed once per modification time: every point's key asks)."""
+    return str(tomllib.loads(Path(path).read_text())["project"]["version"])
 
 
 def _ref_name(ref: Any) -> str:
