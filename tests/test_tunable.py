@@ -108,3 +108,28 @@ def test_section7_tunable_amplitudes_equal_interpreted(count_builds):
         last = {box: rc[f"{box}.law.u"] for box in ("pca", "rrs")}
     assert len(count_builds) == built and sim.build_s["trace"] == trace
     assert len(sim._chunks) == 1
+
+
+def test_pid_gains_tunable():
+    """A PID's kp, ki, kd set between runs of one compiled servo: the interpreted runs."""
+    from blocks import PID, Sum
+
+    d = Diagram("pid servo")
+    d.add(plant=StateSpace(([[0.0, 1.0], [0.0, -1.0]], [[0.0], [1.0]], [[1.0, 0.0]],
+                            [[0.0]])),
+          sensor=ZeroOrderHold(1, period=0.002), ref=Constant([1.0], period=0.002),
+          err=Sum("+-", period=0.002),
+          pid=PID(4.0, 1.0, 0.5, period=0.002, Tf=0.01, u_min=-5.0, u_max=5.0))
+    for wire in (("plant.y", "sensor.u"), ("ref.y", "err.u1"), ("sensor.y", "err.u2"),
+                 ("err.y", "pid.e"), ("pid.u", "plant.u")):
+        d.connect(*wire)
+    sim = CompiledSimulator(d, progress=False, tunable=["pid.kp", "pid.ki", "pid.kd"])
+    pid, finals = d.blocks["pid"], set()
+    for kp, ki, kd in ((4.0, 1.0, 0.5), (20.0, 5.0, 2.0), (1.0, 0.0, 0.0)):
+        pid.kp, pid.ki, pid.kd = kp, ki, kd
+        got, want = sim.run(3.0), Simulator(d, progress=False).run(3.0)
+        for n in want.names:
+            scale = max(1.0, float(np.abs(want[n]).max()))
+            assert np.abs(got[n] - want[n]).max() <= 1e-9 * scale, (kp, n)
+        finals.add(round(float(got["plant.y"][-1, 0]), 6))
+    assert len(finals) == 3 and len(sim._chunks) == 1

@@ -86,6 +86,9 @@ class PID(Block):
     e = Input("n", doc="control error r − y")
     u = Output("n", feedthrough="direct", doc="control signal, within [u_min, u_max]")
     saturated = Output("n", feedthrough="direct", doc="1 where u is at a limit, else 0")
+    #: The gains may change between runs (the compiled mode's tunable parameters); Tf and
+    #: Tt stay as constructed, and a PID built with kp = kd = 0 has no feedthrough to tune.
+    tunable = ("kp", "ki", "kd")
 
     def __init__(self, kp: float, ki: float = 0.0, kd: float = 0.0, n: int = 1, *,
                  period: Any, Tf: float | None = None, N: float | None = None,
@@ -106,7 +109,6 @@ class PID(Block):
         self.Tt = self._tracking_constant(Tt)
         self.x0 = check_broadcast("PID", "x0", x0, self.n)
         self.direct = self.kp > 0 or self.kd > 0
-        self._dgain = self.kd / (self.Tf + self.T)
         self._dpole = self.Tf / (self.Tf + self.T)
 
     def _filter_constant(self, Tf: float | None, N: float | None) -> float:
@@ -139,7 +141,7 @@ class PID(Block):
     def _terms(self, i: Any, e_prev: Any, d_prev: Any, e: Any, op: dict[str, Any]
                ) -> tuple[Any, Any, Any]:
         """(d_k, v_k unsaturated sum, u_k saturated) from the state rows and the error."""
-        d = self._dpole * d_prev + self._dgain * (e - e_prev)
+        d = self._dpole * d_prev + self.kd / (self.Tf + self.T) * (e - e_prev)
         v = self.kp * e + i + d
         return d, v, op["min"](op["max"](v, self.u_min), self.u_max)
 
