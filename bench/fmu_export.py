@@ -37,9 +37,9 @@ from fmus.plant import cached_plant_fmu, plant_fmu_block  # noqa: E402
 
 
 def _export(out: Path) -> float:
-    d, start = controller()
+    d, start, tunable = controller()
     t0 = time.perf_counter()
-    export_fmu(d, out, step=CONTROLLER_STEP, input_start=start)
+    export_fmu(d, out, step=CONTROLLER_STEP, input_start=start, tunable=tunable)
     return time.perf_counter() - t0
 
 

@@ -36,9 +36,10 @@ DOC = Path(__file__).resolve().parents[1] / "docs" / "compiled.md"
 
 @pytest.fixture(scope="module")
 def fmus_built(tmp_path_factory):
-    d, start = controller()
+    d, start, tunable = controller()
     ctl = export_fmu(d, tmp_path_factory.mktemp("s7") / "controller.fmu", step=CONTROLLER_STEP,
-                     input_start=start)
+                     input_start=start,
+                     tunable=tunable)
     return ctl, cached_plant_fmu(puma560())
 
 
@@ -128,3 +129,27 @@ def test_libcosim_runs_the_same_loop_to_1e_9(fmus_built):
 
 def q0_moved(q: np.ndarray) -> np.ndarray:
     return np.broadcast_to(q[0], q[1:].shape)
+
+
+def test_the_switching_amplitudes_and_saa_limits_are_tunable_fmu_parameters(fmus_built):
+    from fmpy import read_model_description
+
+    md = read_model_description(str(fmus_built[0]))
+    params = {v.name: float(v.start) for v in md.modelVariables if v.causality == "parameter"
+              and v.variability == "tunable"}
+    p = Section7Params()
+    assert params == {"pca.law.amplitude": p.u_SMp, "rrs.law.amplitude": p.u_SMb,
+                      "saa.law_w.pdot_max": p.pdot_max,
+                      **{f"saa.law_j.qdot_max[{i}]": p.qdot_max for i in range(1, 6)}}
+    # u_SMb = 4 set in the FMU gives the native run built with u_SMb = 4 (0.5 s of it)
+    q0, _ = initial_state()
+    fmu = controller_loop(FMUBlock(fmus_built[0], period=CONTROLLER_STEP,
+                                   parameters={"rrs.law.amplitude": 4.0}),
+                          plant_fmu_block(puma560(), q0=q0, mode="cs", period=CONTROLLER_STEP),
+                          q0)
+    native = controller_loop(build_section7_controller(Section7Params(u_SMb=4.0)).diagram,
+                             RobotPlant(puma560(), q0=q0), q0, delay=CONTROLLER_STEP)
+    a, b = _run(fmu, t_end=0.5), _run(native, t_end=0.5)
+    assert np.abs(a["robot.q"] - b["robot.q"]).max() < 1e-9
+    norm = np.linalg.norm(a["controller.u_rr"], axis=1)
+    assert norm.max() == pytest.approx(4.0, rel=1e-12)  # ‖u_RR‖ = the new amplitude

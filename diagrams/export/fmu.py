@@ -214,9 +214,10 @@ def _copy_out(cached: Path, path: str | os.PathLike, mid: str) -> Path:
     return out
 
 
-def _load_diagram(spec: str) -> tuple[Diagram, dict[str, Any]]:
-    """``module:attribute`` -> (Diagram, input start values); the attribute is a Diagram, or a
-    callable returning a Diagram or ``(Diagram, input_start)``."""
+def _load_diagram(spec: str) -> tuple[Diagram, dict[str, Any], tuple[str, ...]]:
+    """``module:attribute`` -> (Diagram, input start values, tunable names); the attribute is
+    a Diagram, or a callable returning a Diagram, ``(Diagram, input_start)`` or
+    ``(Diagram, input_start, tunable)``."""
     mod_name, _, attr = spec.partition(":")
     if not attr:
         raise FMUExportError(f"--diagram {spec!r}: expected MODULE:ATTRIBUTE "
@@ -226,10 +227,10 @@ def _load_diagram(spec: str) -> tuple[Diagram, dict[str, Any]]:
     except (ImportError, AttributeError) as exc:
         raise FMUExportError(f"--diagram {spec!r}: {exc}") from exc
     got = obj() if callable(obj) and not isinstance(obj, Diagram) else obj
-    d, start = (got if isinstance(got, tuple) else (got, {}))
+    d, start, tunable = ((*got, {}, ())[:3] if isinstance(got, tuple) else (got, {}, ()))
     if not isinstance(d, Diagram):
         raise FMUExportError(f"--diagram {spec!r} gave {type(d).__name__}, not a Diagram")
-    return d, dict(start)
+    return d, dict(start), tuple(tunable)
 
 
 def main_export_fmu(argv: Sequence[str] | None, default_diagram: str) -> int:
@@ -249,15 +250,17 @@ def main_export_fmu(argv: Sequence[str] | None, default_diagram: str) -> int:
                    help=f"MODULE:ATTRIBUTE giving the diagram (default {default_diagram})")
     p.add_argument("--step", default=None,
                    help="communication step in s (default: the diagram's base tick)")
-    p.add_argument("--tunable", action="append", default=[], metavar="BLOCK.ATTR",
-                   help="expose this block attribute as a tunable FMU parameter (repeatable)")
+    p.add_argument("--tunable", action="append", default=None, metavar="BLOCK.ATTR",
+                   help="expose this block attribute as a tunable FMU parameter (repeatable; "
+                        "default: what the --diagram callable names)")
     p.add_argument("--model-identifier", default=None)
     p.add_argument("--cc", default=None, help="C compiler (default $CC, gcc, cc)")
     p.add_argument("--keep-build-dir", default=None, help="copy the generated C there")
     args = p.parse_args(argv)
-    d, start = _load_diagram(args.diagram)
+    d, start, tunable = _load_diagram(args.diagram)
     step = args.step if args.step is not None else base_of(d)
-    out = export_fmu(d, args.out, step=step, input_start=start, tunable=args.tunable,
+    out = export_fmu(d, args.out, step=step, input_start=start,
+                     tunable=tunable if args.tunable is None else args.tunable,
                      model_identifier=args.model_identifier, cc=args.cc,
                      keep_build_dir=args.keep_build_dir)
     sys.stdout.write(f"wrote {out}\n")

@@ -253,3 +253,30 @@ def test_non_finite_output_in_dostep_is_an_fmi_error_naming_the_output(tmp_path)
     assert isinstance(cause, FMUStatusError)
     assert "fmi2DoStep: output y is not finite (inf)" in str(cause)
     assert np.isfinite(err.value.results["inv.y"]).all()  # the samples before are kept
+
+
+def test_export_refuses_a_block_that_draws_a_stream(tmp_path):
+    from blocks import FunctionBlock, NoisyZeroOrderHold
+    from diagrams.export import export_fmu
+    from fmus import FMUExportError
+
+    d = Diagram("noisy")
+    d.add(sensor=NoisyZeroOrderHold(1, period=0.005, std=0.1, seed=1),
+          law=FunctionBlock(lambda t, x: 2 * x, inputs={"x": 1}, outputs={"y": 1},
+                            period=0.005))
+    d.connect("sensor.y", "law.x")
+    d.expose_input("x", "sensor.u")
+    d.expose_output("y", "law.y")
+    with pytest.raises(FMUExportError, match=r"\['noisy\.sensor'\] draw per-firing values"):
+        export_fmu(d, tmp_path / "x.fmu", step=0.005)
+    assert not list(tmp_path.iterdir())
+
+
+def test_export_names_an_unknown_or_undeclared_tunable_attribute(tmp_path):
+    from blocks import ParameterError
+    from diagrams.export import export_fmu
+
+    with pytest.raises(ParameterError, match=r"'ctl\.nope\.k': no block 'ctl\.nope'"):
+        export_fmu(_exportable(), tmp_path / "x.fmu", step=0.0005, tunable=["nope.k"])
+    with pytest.raises(ParameterError, match=r"law"):
+        export_fmu(_exportable(), tmp_path / "x.fmu", step=0.0005, tunable=["law.fn"])

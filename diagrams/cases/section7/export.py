@@ -18,10 +18,14 @@ from diagrams.diagram import Diagram
 
 from .params import Section7Params, build_section7_controller
 
-__all__ = ["CONTROLLER_STEP", "controller", "initial_state"]
+__all__ = ["CONTROLLER_STEP", "CONTROLLER_TUNABLE", "controller", "initial_state"]
 
 #: The communication step of the exported controller: T_s of Section 7.3 (viii), s.
 CONTROLLER_STEP = Section7Params.T_s
+#: What the exported controller lets a master tune between steps: the switching amplitudes
+#: u_SMp, u_SMb of Section 7.3 (vi)-(vii) and the SAA limits ṗ_max, q̇_max of (v).
+CONTROLLER_TUNABLE = ("pca.law.amplitude", "rrs.law.amplitude", "saa.law_w.pdot_max",
+                      "saa.law_j.qdot_max")
 
 
 def initial_state(params: Section7Params | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -30,7 +34,9 @@ def initial_state(params: Section7Params | None = None) -> tuple[np.ndarray, np.
     return np.concatenate([np.asarray(p.q0, float), [0.0]]), np.zeros(6)
 
 
-def controller(params: Section7Params | None = None) -> tuple[Diagram, dict[str, Any]]:
-    """The Section 7 controller diagram and its input start values ``{"q": q0, "qd": 0}``."""
+def controller(params: Section7Params | None = None
+               ) -> tuple[Diagram, dict[str, Any], tuple[str, ...]]:
+    """The Section 7 controller diagram, its input start values ``{"q": q0, "qd": 0}`` and
+    its tunable parameters (`CONTROLLER_TUNABLE`)."""
     q0, qd0 = initial_state(params)
-    return build_section7_controller(params).diagram, {"q": q0, "qd": qd0}
+    return build_section7_controller(params).diagram, {"q": q0, "qd": qd0}, CONTROLLER_TUNABLE
