@@ -135,3 +135,28 @@ def test_tunable_attributes_are_tunable_fmu_parameters(tmp_path):
         y = Simulator(loop, progress=False).run(0.01)["fmu.y"][:, 0]
         # the input's start value 0 at t = 0, then the input seen one base tick late
         assert y[0] == 0.0 and np.all(y[1:] == want * 1.5)
+
+
+def test_a_second_export_compiles_nothing_and_a_damaged_entry_is_rebuilt(tmp_path,
+                                                                          monkeypatch):
+    import shutil
+
+    from blocks.cache import CacheEntryWarning
+
+    calls = tmp_path / "cc-calls"
+    cc = tmp_path / "cc"  # the system compiler, recording each compilation
+    cc.write_text(f'#!/bin/sh\ncase "$*" in *-shared*) echo x >> {calls};; esac\n'
+                  f'exec {shutil.which("cc") or shutil.which("gcc")} "$@"\n')
+    cc.chmod(0o755)
+    monkeypatch.setenv("CC", str(cc))
+    monkeypatch.setenv("SMCOSIM_CACHE", str(tmp_path / "cache"))
+    first = export_fmu(pd_controller(), tmp_path / "a.fmu", step=STEP)
+    second = export_fmu(pd_controller(), tmp_path / "b.fmu", step=STEP)
+    assert calls.read_text().count("x") == 1
+    assert first.read_bytes() == second.read_bytes()
+    entry = next((tmp_path / "cache").glob("export_smcosim_pd_*.fmu"))
+    entry.write_bytes(entry.read_bytes()[:100])  # truncated
+    with pytest.warns(CacheEntryWarning, match="truncated"):
+        third = export_fmu(pd_controller(), tmp_path / "c.fmu", step=STEP)
+    assert calls.read_text().count("x") == 2
+    assert third.read_bytes() == first.read_bytes()
