@@ -196,3 +196,18 @@ def test_build_fmu_bad_out_is_one_named_line(tmp_path, capsys, out, words):
     assert main(["build-fmu", "--out", out]) == 1
     line = one_line(capsys.readouterr().err)
     assert words in line and (out == "" or out in line)
+
+
+def test_export_fmu_refuses_a_bad_step_or_diagram_in_one_line(tmp_path, capsys):
+    base = ["export-fmu", "--out", str(tmp_path / "x.fmu")]
+    assert main([*base, "--diagram", "tests.test_fmu_export:pd_controller",
+                 "--step", "0.00075"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("smcosim export-fmu: FMUExportError: ") and err.count("\n") == 1
+    assert "communication step 0.00075 s" in err and "base tick 0.0005 s" in err
+    assert main([*base, "--diagram", "no_such_module:thing"]) == 2
+    err = capsys.readouterr().err
+    assert "--diagram 'no_such_module:thing'" in err and err.count("\n") == 1
+    assert main([*base, "--diagram", "tests.test_fmu_export"]) == 2
+    assert "expected MODULE:ATTRIBUTE" in capsys.readouterr().err
+    assert not (tmp_path / "x.fmu").exists()
