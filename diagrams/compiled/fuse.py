@@ -16,7 +16,6 @@ the hyperperiod function chains the patterns of its ticks.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import casadi as ca
@@ -26,76 +25,19 @@ from blocks.core import Block, NotTraceableError, ParameterError
 from blocks.symbolic import (
     check_traceable,
     column,
-    has_stream,
     traced,
-    tunable_shape,
     tunable_value,
 )
 
 from ..errors import DiagramError
 from ..schedule import continuous_feeders, slot_owners
+from .inputs import TunableParameter, resolve_tunable, stream_layout
 
 __all__ = ["Layout", "TunableParameter", "hyperperiod_function", "resolve_tunable",
            "symbolic_predicate", "tick_function", "tick_pattern"]
 
 #: Up to this many SX instructions in a hyperperiod written out, block calls are expanded to SX.
 INLINE_MAX_INSTRUCTIONS = 20000
-
-
-@dataclass(frozen=True)
-class TunableParameter:
-    """One tunable attribute traced as a symbol: ``values[offset:offset + size]`` of the
-    compiled function's parameter input is ``block.attr`` flattened row by row.
-
-    Attributes
-    ----------
-    name : str
-        ``"<block path>.<attribute>"``, e.g. ``"pca.law.amplitude"``.
-    block, attr : str
-        The block's path in the flattened diagram and the attribute's name.
-    shape : tuple of int
-        The attribute's shape (``()`` for a float).
-    offset, size : int
-        Where it sits in the parameter vector, and how many numbers it holds.
-    """
-
-    name: str
-    block: str
-    attr: str
-    shape: tuple[int, ...]
-    offset: int
-    size: int
-
-
-def resolve_tunable(entries: list[Any], names: Sequence[str]) -> list[TunableParameter]:
-    """The tunable parameters named ``"<block path>.<attribute>"``, checked before tracing.
-
-    Raises
-    ------
-    ParameterError
-        For a name that is not a string, a duplicate, an unknown block (the blocks are
-        listed) or an attribute its block's class does not declare `Block.tunable`.
-    """
-    if isinstance(names, str):
-        raise ParameterError(f"tunable must be a list of 'block.attribute' names, got the "
-                             f"string {names!r}")
-    by_name = {e.name: e for e in entries}
-    out: list[TunableParameter] = []
-    at = 0
-    for name in names:
-        if not isinstance(name, str) or "." not in name:
-            raise ParameterError(f"tunable {name!r}: expected 'block path.attribute'")
-        if any(t.name == name for t in out):
-            raise ParameterError(f"tunable {name!r} is named twice")
-        block, attr = name.rsplit(".", 1)
-        if block not in by_name:
-            raise ParameterError(f"tunable {name!r}: no block {block!r} in the diagram; "
-                                 f"blocks: {sorted(by_name)}")
-        shape = tunable_shape(by_name[block].block, attr)
-        size = int(np.prod(shape))
-        out.append(TunableParameter(name, block, attr, shape, at, size))
-        at += size
-    return out
 
 
 class Layout:
@@ -144,7 +86,7 @@ class Layout:
         self.sizes: dict[int, int] = {}
         self._at = {e.bi: type(e.block).symbolic_state_at is not Block.symbolic_state_at
                     for e in self.entries}
-        self.streams = _stream_layout(self.entries, self.hyper)
+        self.streams = stream_layout(self.entries, self.hyper)
         self.n_stream = sum(m * f for _, m, f in self.streams.values())
         x0s = self.initial_states(tick0)
         for e in self.entries:
@@ -220,23 +162,6 @@ class Layout:
         each generated once (the robot's dynamics: thousands of instructions)."""
         per_tick = sum(f.n_instructions() for fs in self.fns.values() for f in fs.values())
         return per_tick * self.hyper * (4 if self.cont else 1) <= INLINE_MAX_INSTRUCTIONS
-
-
-def _stream_layout(entries: list[Any], hyper: int) -> dict[int, tuple[int, int, int]]:
-    """`Layout.streams`: where each streaming block's values of one hyperperiod sit."""
-    out: dict[int, tuple[int, int, int]] = {}
-    at = 0
-    for e in entries:
-        if not has_stream(e.block):
-            continue
-        if e.block.is_continuous:
-            raise NotTraceableError(f"block {e.name!r} ({type(e.block).__name__}): a stream "
-                                    "(symbolic_stream) needs a discrete block")
-        m = int(np.asarray(e.block.symbolic_stream(1)).shape[1])
-        firings = hyper // e.stride
-        out[e.bi] = (at, m, firings)
-        at += m * firings
-    return out
 
 
 def _block_functions(e: Any, u0: list[np.ndarray] | None, tunable: list[str], stream: int
