@@ -256,9 +256,7 @@ def build_plant_fmu(
             stop_time=stop_time,
         )
         tmp_fmu = bdir / "out.fmu"
-        with zipfile.ZipFile(tmp_fmu, "w", compression=zipfile.ZIP_DEFLATED) as zf:
-            zf.writestr("modelDescription.xml", xml)
-            zf.write(lib, f"binaries/linux64/{model_identifier}.so")
+        write_fmu_archive(tmp_fmu, xml, lib, model_identifier)
         if keep_build_dir is not None:
             keep = Path(keep_build_dir)
             keep.mkdir(parents=True, exist_ok=True)
@@ -268,6 +266,23 @@ def build_plant_fmu(
             (keep / "modelDescription.xml").write_text(xml)
         shutil.move(str(tmp_fmu), out)
     return out
+
+
+#: The time stamped on every entry of an FMU the project writes (zip's earliest), so that
+#: building the same model twice gives the same bytes.
+ZIP_TIME = (1980, 1, 1, 0, 0, 0)
+
+
+def write_fmu_archive(path: Path, xml: str, lib: Path, model_identifier: str) -> None:
+    """Write the FMU archive ``path``: ``modelDescription.xml`` and the linux64 binary
+    ``lib``, deflated, with fixed entry times (`ZIP_TIME`)."""
+    with zipfile.ZipFile(path, "w") as zf:
+        for name, data in (("modelDescription.xml", xml.encode()),
+                           (f"binaries/linux64/{model_identifier}.so", lib.read_bytes())):
+            info = zipfile.ZipInfo(name, date_time=ZIP_TIME)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = 0o644 << 16
+            zf.writestr(info, data)
 
 
 def compile_library(compiler: str, inc: Path, bdir: Path, source: str, lib: Path) -> None:

@@ -9,6 +9,7 @@ step). `fmpy validate` finds no problem; the command line writes the same FMU.
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 
@@ -160,3 +161,21 @@ def test_a_second_export_compiles_nothing_and_a_damaged_entry_is_rebuilt(tmp_pat
         third = export_fmu(pd_controller(), tmp_path / "c.fmu", step=STEP)
     assert calls.read_text().count("x") == 2
     assert third.read_bytes() == first.read_bytes()
+
+
+def test_fmu_archives_are_byte_reproducible(tmp_path):
+    """Both FMU builders write through `write_fmu_archive`: fixed entry times, so a rebuild
+    (e.g. of a damaged cache entry, above) gives the same bytes whatever the clock says."""
+    import zipfile
+
+    from fmus.build import ZIP_TIME, write_fmu_archive
+
+    lib = tmp_path / "m.so"
+    lib.write_bytes(b"\x7fELF" + bytes(range(256)) * 4)
+    write_fmu_archive(tmp_path / "a.fmu", "<fmiModelDescription/>", lib, "m")
+    os.utime(lib, (0, 0))  # a different file time must not matter either
+    write_fmu_archive(tmp_path / "b.fmu", "<fmiModelDescription/>", lib, "m")
+    assert (tmp_path / "a.fmu").read_bytes() == (tmp_path / "b.fmu").read_bytes()
+    with zipfile.ZipFile(tmp_path / "a.fmu") as zf:
+        assert [i.date_time for i in zf.infolist()] == [ZIP_TIME, ZIP_TIME]
+        assert zf.read("binaries/linux64/m.so") == lib.read_bytes()

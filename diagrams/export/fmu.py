@@ -28,7 +28,6 @@ import shutil
 import sys
 import tempfile
 import uuid
-import zipfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -46,6 +45,7 @@ from fmus.build import (
     fmpy_include_dir,
     fmu_path,
     wrapper_text,
+    write_fmu_archive,
 )
 from fmus.errors import FMUBuildError, FMUExportError
 from fmus.export_md import export_model_description, export_tables
@@ -119,9 +119,7 @@ class _Sources:
         with tempfile.TemporaryDirectory(prefix="smcosim_export_") as tmp:
             bdir = Path(tmp)
             lib = self.write(bdir)
-            with zipfile.ZipFile(part, "w", compression=zipfile.ZIP_DEFLATED) as zf:
-                zf.writestr("modelDescription.xml", self.xml)
-                zf.write(lib, f"binaries/linux64/{self.model_identifier}.so")
+            write_fmu_archive(part, self.xml, lib, self.model_identifier)
             if keep is not None:
                 keep.mkdir(parents=True, exist_ok=True)
                 for f in bdir.iterdir():
