@@ -200,11 +200,22 @@ class CompiledSimulator:
 
 def _chunk_function(hyper: ca.Function, lay: Layout, n_hyper: int) -> ca.Function:
     """``(S, P, W) -> outputs of n_hyper hyperperiods``: S carried, the same P in each, one
-    column of W (the stream values) per hyperperiod."""
-    acc = hyper.mapaccum("acc", n_hyper)
+    column of W (the stream values) per hyperperiod.
+
+    Only the non-empty ones of P and W are mapped: CasADi's ``mapaccum`` takes ~1 s more on
+    the Section 7 diagram when a mapped input has no elements (measured: 1.07 s against
+    0.05 s), and most diagrams have no tunable parameter and no stream.
+    """
+    s = ca.MX.sym("s", lay.size)
+    p = ca.MX.sym("p", lay.n_tunable) if lay.n_tunable else ca.DM.zeros(0, 1)
+    w = ca.MX.sym("w", lay.n_stream) if lay.n_stream else ca.DM.zeros(0, 1)
+    mapped = [v for v in (p, w) if isinstance(v, ca.MX)]
+    acc = ca.Function("step", [s, *mapped], hyper.call([s, p, w])).mapaccum("acc", n_hyper)
     S, P = ca.MX.sym("S", lay.size), ca.MX.sym("P", lay.n_tunable)
     W = ca.MX.sym("W", lay.n_stream, n_hyper)
-    return ca.Function("chunk", [S, P, W], acc.call([S, ca.repmat(P, 1, n_hyper), W]))
+    args = [S] + ([ca.repmat(P, 1, n_hyper)] if lay.n_tunable else []) + (
+        [W] if lay.n_stream else [])
+    return ca.Function("chunk", [S, P, W], acc.call(args))
 
 
 class _Run:
