@@ -25,24 +25,11 @@ import numpy as np
 from ..results import Results
 from .builder import Fig1Model
 from .rows import map_rows
+from .signals import BOUND_REPORTS, SIGNALS
 
 __all__ = ["SIGNALS", "Fig1Analysis", "runs", "intervals", "episodes", "first_true",
            "held", "sigma_along", "ERROR_BEFORE", "ERROR_AFTER"]
 
-#: The logged signals the analysis reads, by role: the one place their names are written. The
-#: sub-diagrams' signals are read by the names their Figs 2-4 expose (``pca.p_star``, ...),
-#: except the RRS's inner null-space basis and J† (Fig. 4 does not expose them, so that a
-#: replacement such as the QP needs only its ports; they exist only in the sliding-mode RRS).
-SIGNALS = {
-    "lam": "lam.lam", "p_ref": "path.p_ref", "p_star": "pca.p_star", "f_pc": "pca.f_pc",
-    "phi_pc": "pca.phi", "u_pc": "pca.u", "bound_pc": "pca.bound", "pd_dot": "kin.pd_dot",
-    "phi_rr": "rrs.phi", "f_rr": "rrs.f_rr", "u_rr": "rrs.u", "bound_rr": "rrs.bound",
-    "b": "rrs.b", "B": "rrs.nullspace.B", "jpinv": "rrs.nullspace.jpinv", "qd_d": "rrs.qd_d",
-    "lam_dot": "saa.lam_dot", "f_w": "saa.f_w", "f_j": "saa.f_j", "u_w": "saa.u_w",
-    "u_j": "saa.u_j", "tau": "jc.tau", "q": "robot.q", "qd": "robot.qd",
-}
-#: The blocks whose bound reports (`Results.summary`) the analysis reads.
-BOUND_REPORTS = {"pca": "pca.law", "rrs": "rrs.law"}
 #: Tracking-error levels (m) that end the initial phase: t_1cm and t_1mm.
 ERROR_BEFORE, ERROR_AFTER = 0.01, 0.001
 

@@ -26,6 +26,7 @@ from blocks.scheme import KinematicController, MotionParameter, PathGenerator
 
 from ..diagram import Diagram
 from .params import SchemeParams
+from .signals import CONTROLLER_OUTPUTS
 from .subdiagrams import path_conditioning, redundancy_supervisor, speed_autoregulation, wire
 
 __all__ = ["CONTROLLER_OUTPUTS", "Fig1Model", "build_fig1", "build_fig1_controller",
@@ -92,17 +93,6 @@ def build_fig1(params: SchemeParams, task: Any, pca_set: ConstraintSet,
     _wire(d)
     wire(d, _ROBOT_ARROWS)
     return Fig1Model(d, p, task, pca_set, rrs_set, gen, p.lam_end)
-
-
-#: The exposed outputs of `build_fig1_controller`: the joint torques ``tau`` and what the
-#: analysis of a run reads (`diagrams.fig1.analysis.SIGNALS`, by role name), inner paths.
-CONTROLLER_OUTPUTS = {
-    "tau": "jc.tau", "lam": "lam.lam", "p_ref": "path.p_ref", "p_star": "pca.p_star",
-    "f_pc": "pca.f_pc", "phi_pc": "pca.phi", "u_pc": "pca.u", "bound_pc": "pca.bound",
-    "pd_dot": "kin.pd_dot", "phi_rr": "rrs.phi", "f_rr": "rrs.f_rr", "u_rr": "rrs.u",
-    "bound_rr": "rrs.bound", "b": "rrs.b", "qd_d": "rrs.qd_d", "lam_dot": "saa.lam_dot",
-    "f_w": "saa.f_w", "f_j": "saa.f_j", "u_w": "saa.u_w", "u_j": "saa.u_j",
-}
 
 
 def build_fig1_controller(params: SchemeParams, task: Any, pca_set: ConstraintSet,
