@@ -3,6 +3,9 @@
 At each firing t = kT, ``output`` returns the FMU outputs at t (held in the block's state:
 they come from the previous ``doStep``), then ``update`` sets the inputs (every numeric type,
 `fmus.ports`) and calls ``doStep(t, T)``; the FMU handles its own events inside the step.
+With ``feedthrough=True``, for an FMU whose outputs depend on its inputs at the same
+communication point (e.g. `diagrams.export.export_fmu(..., feedthrough=True)`), ``output``
+sets this point's inputs and then reads the outputs, which are then feedthrough ports.
 
 Early termination: when ``doStep`` reports ``terminateSimulation`` (FMI 3 flag, FMI 2
 ``fmi2Discard`` with ``fmi2Terminated``), the run ends normally (`blocks.core.StopSimulation`)
@@ -46,11 +49,11 @@ class FMUCoSimulationBlock(FMUBlockBase):
             )
 
     def _mode_setup(self, where: str, feedthrough: Any) -> None:
-        if feedthrough:
+        if feedthrough not in (None, False, True):
             raise FMUInterfaceError(
-                f"{where}: co-simulation outputs are never feedthrough (they come from the "
-                "previous doStep); feedthrough= applies to model exchange only"
-            )
+                f"{where}: co-simulation feedthrough= is True or False (every output port or "
+                f"none: the simulator orders blocks, not ports), got {feedthrough!r}")
+        self._through = bool(feedthrough)
         cs = self._md.coSimulation
         self.can_handle_variable_communication_step_size = bool(
             getattr(cs, "canHandleVariableCommunicationStepSize", False))
@@ -72,9 +75,19 @@ class FMUCoSimulationBlock(FMUBlockBase):
             return np.zeros(0)
         return self._out_io.read(inst, self.start_time)
 
+    def _feedthrough_flags(self) -> list[bool]:
+        return [self._through] * len(self._out_bind)
+
     def output(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> Any:
-        """The FMU outputs at the current communication point (held in the state x)."""
-        xs = np.asarray(x, dtype=float)
+        """The FMU outputs at the current communication point: held in the state x, or, with
+        ``feedthrough=True``, read after setting this point's inputs."""
+        if self._through:
+            inst = self._need()
+            if self._n_in:
+                self._in_io.write(inst, self._gather(u), t, self._inputs_now)
+            xs = self._out_io.read(inst, t, self._inputs_now)
+        else:
+            xs = np.asarray(x, dtype=float)
         return self._pack([xs[sl].copy() for sl in self._out_slices])
 
     def update(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:

@@ -31,7 +31,7 @@ def _c_names(names: Sequence[str]) -> str:
 
 
 def export_tables(tr: object, guid: str, names: dict[str, list[str]],
-                  p_start: Sequence[float]) -> str:
+                  p_start: Sequence[float], feedthrough: bool = False) -> str:
     """``smc_export_model.h``: sizes, GUID, base tick, the tick-pattern table, the input
     offsets in S, start values and variable names (``names``: ``"y"``, ``"u"``, ``"p"``)."""
     ny, nu, npar = len(names["y"]), len(names["u"]), len(names["p"])
@@ -45,7 +45,7 @@ def export_tables(tr: object, guid: str, names: dict[str, list[str]],
         f"#define SMC_NU_1 {max(nu, 1)}", f"#define SMC_NP {npar}",
         f"#define SMC_NP_1 {max(npar, 1)}", f"#define SMC_NPAT {n_pat}",
         f"#define SMC_HYPER {tr.hyper}", f"#define SMC_BASE ({float(tr.base)!r})",
-        f'#define SMC_GUID "{guid}"',
+        f'#define SMC_GUID "{guid}"', f"#define SMC_FEEDTHROUGH {int(bool(feedthrough))}",
         f"static const double smc_s0[SMC_NS] = {_c_doubles(tr.s0)};",
         f"static const int smc_pattern[SMC_HYPER] = {_c_ints(tr.pattern_of_tick)};",
         f"static const int smc_in_offset[SMC_NU_1] = {_c_ints(tr.input_offsets)};",
@@ -66,12 +66,14 @@ def export_tables(tr: object, guid: str, names: dict[str, list[str]],
 def export_model_description(model_identifier: str, guid: str, names: dict[str, list[str]],
                              u_start: Sequence[float], p_start: Sequence[float], *,
                              step: float, base: float, description: str = "",
-                             p_doc: Sequence[str] = ()) -> str:
+                             p_doc: Sequence[str] = (), feedthrough: bool = False) -> str:
     """The ``modelDescription.xml`` of an exported diagram (co-simulation only).
 
     Outputs are ``discrete`` (they change at communication points only) and depend on no
-    input at the same point (empty ``dependencies``: see the C wrapper's header); inputs are
-    ``continuous`` Reals with their start values; tunable parameters are ``tunable``.
+    input at the same point (empty ``dependencies``: see the C wrapper's header), or, with
+    ``feedthrough``, on every input (the outputs at a communication point are computed from
+    the inputs set there); inputs are ``continuous`` Reals with their start values; tunable
+    parameters are ``tunable``.
     """
     root = ET.Element("fmiModelDescription", {
         "fmiVersion": "2.0", "modelName": model_identifier, "guid": guid,
@@ -108,8 +110,10 @@ def export_model_description(model_identifier: str, guid: str, names: dict[str, 
     ms = ET.SubElement(root, "ModelStructure")
     outs = ET.SubElement(ms, "Outputs")
     init = ET.SubElement(ms, "InitialUnknowns")
-    for i in range(len(names["y"])):
-        ET.SubElement(outs, "Unknown", {"index": str(i + 1), "dependencies": ""})
+    ny = len(names["y"])
+    deps = " ".join(str(ny + j + 1) for j in range(len(names["u"]))) if feedthrough else ""
+    for i in range(ny):
+        ET.SubElement(outs, "Unknown", {"index": str(i + 1), "dependencies": deps})
         ET.SubElement(init, "Unknown", {"index": str(i + 1)})
     ET.indent(root, space="  ")
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode")

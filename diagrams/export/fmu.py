@@ -78,7 +78,7 @@ class _Sources:
     """Everything the FMU is built from, its GUID and its cache key."""
 
     def __init__(self, tr: Traced, model_identifier: str, description: str, step: float,
-                 cc: str | None) -> None:
+                 cc: str | None, feedthrough: bool = False) -> None:
         self.names = _names(tr)
         self.ticks_c = _ticks_c_source(tr)
         self.compiler = compiler_path(cc)
@@ -89,12 +89,12 @@ class _Sources:
                              repr(p_start),
                              repr(tr.s0.tolist()), repr(tr.pattern_of_tick),
                              repr(tr.input_offsets), str(tr.base), model_identifier,
-                             wrapper_text(EXPORT_SOURCE), length=40)
+                             wrapper_text(EXPORT_SOURCE), str(feedthrough), length=40)
         self.guid = "{" + str(uuid.uuid5(_GUID_NAMESPACE, fingerprint)) + "}"
-        self.tables = export_tables(tr, self.guid, self.names, p_start)
+        self.tables = export_tables(tr, self.guid, self.names, p_start, feedthrough)
         self.xml = export_model_description(
             model_identifier, self.guid, self.names, tr.input_start, p_start, step=step,
-            base=float(tr.base), description=description)
+            base=float(tr.base), description=description, feedthrough=feedthrough)
         from fmus.plant import compiler_identity
 
         cc_path, cc_version = compiler_identity(self.compiler)
@@ -131,7 +131,8 @@ def export_fmu(diagram: Diagram, path: str | os.PathLike, *, step: Any, dt: Any 
                input_start: dict[str, Any] | None = None, tunable: Sequence[str] = (),
                model_identifier: str | None = None,
                description: str = "", cc: str | None = None,
-               keep_build_dir: str | os.PathLike | None = None) -> Path:
+               keep_build_dir: str | os.PathLike | None = None,
+               feedthrough: bool = False) -> Path:
     """Export ``diagram`` (its exposed inputs and outputs) as an FMI 2.0 co-simulation FMU.
 
     Parameters
@@ -160,6 +161,13 @@ def export_fmu(diagram: Diagram, path: str | os.PathLike, *, step: Any, dt: Any 
     description, cc, keep_build_dir
         The model description's text, the C compiler, and a folder that gets the generated
         C and the library.
+    feedthrough : bool
+        False (default): the outputs at a communication point come from earlier inputs (no
+        direct feedthrough; a Jacobi master runs the diagram with its inputs one base tick
+        late). True: they are the outputs of the tick at that point computed with the inputs
+        set there (``ModelStructure`` lists every input as a dependency), so a master that
+        sets the inputs before reading the outputs (`fmus.FMUBlock` with
+        ``feedthrough=True``) runs the diagram exactly (docs/compiled.md).
 
     Returns
     -------
@@ -186,7 +194,7 @@ def export_fmu(diagram: Diagram, path: str | os.PathLike, *, step: Any, dt: Any 
         raise FMUExportError(f"export_fmu: model_identifier {mid!r} must be a C identifier")
     tr = trace_export(diagram, step, dt, input_start, tuple(tunable))
     src = _Sources(tr, mid, description or f"smcosim diagram {diagram.name!r}",
-                   float(tr.base * tr.step_ticks), cc)
+                   float(tr.base * tr.step_ticks), cc, bool(feedthrough))
     keep = Path(keep_build_dir) if keep_build_dir is not None else None
     cached = fetch(cache_dir() / f"export_{mid}_{src.key}.fmu",
                    lambda part: src.build_into(part, keep), src.meta,
@@ -254,13 +262,18 @@ def main_export_fmu(argv: Sequence[str] | None, default_diagram: str) -> int:
     p.add_argument("--model-identifier", default=None)
     p.add_argument("--cc", default=None, help="C compiler (default $CC, gcc, cc)")
     p.add_argument("--keep-build-dir", default=None, help="copy the generated C there")
+    p.add_argument("--dt", default=None,
+                   help="base tick in s of a diagram with no discrete block (default: --step)")
+    p.add_argument("--feedthrough", action="store_true",
+                   help="outputs at a communication point computed from the inputs set there "
+                        "(export_fmu(feedthrough=True))")
     args = p.parse_args(argv)
     d, start, tunable = _load_diagram(args.diagram)
-    step = args.step if args.step is not None else base_of(d)
-    out = export_fmu(d, args.out, step=step, input_start=start,
+    step = args.step if args.step is not None else base_of(d, args.dt)
+    out = export_fmu(d, args.out, step=step, dt=args.dt, input_start=start,
                      tunable=tunable if args.tunable is None else args.tunable,
                      model_identifier=args.model_identifier, cc=args.cc,
-                     keep_build_dir=args.keep_build_dir)
+                     keep_build_dir=args.keep_build_dir, feedthrough=args.feedthrough)
     sys.stdout.write(f"wrote {out}\n")
     return 0
 

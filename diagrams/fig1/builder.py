@@ -26,11 +26,11 @@ from blocks.scheme import KinematicController, MotionParameter, PathGenerator
 
 from ..diagram import Diagram
 from .params import SchemeParams
-from .signals import CONTROLLER_OUTPUTS
+from .signals import ALGORITHM_OUTPUTS, CONTROLLER_OUTPUTS
 from .subdiagrams import path_conditioning, redundancy_supervisor, speed_autoregulation, wire
 
-__all__ = ["CONTROLLER_OUTPUTS", "Fig1Model", "build_fig1", "build_fig1_controller",
-           "check_constraint_set"]
+__all__ = ["ALGORITHM_OUTPUTS", "CONTROLLER_OUTPUTS", "Fig1Model", "build_fig1",
+           "build_fig1_controller", "build_fig1_servoed_robot", "check_constraint_set"]
 
 #: What `build_fig1` accepts as the robot: the native model, its FMU, an FMU file, a block.
 PlantSpec = Block | str | os.PathLike
@@ -91,12 +91,14 @@ def build_fig1(params: SchemeParams, task: Any, pca_set: ConstraintSet,
     d = Diagram("fig1")
     _add_boxes(d, p, task, pca_set, rrs_set, gen, _plant(plant, chain, q0))
     _wire(d)
+    wire(d, _SERVO_ARROW)
     wire(d, _ROBOT_ARROWS)
     return Fig1Model(d, p, task, pca_set, rrs_set, gen, p.lam_end)
 
 
 def build_fig1_controller(params: SchemeParams, task: Any, pca_set: ConstraintSet,
-                          rrs_set: ConstraintSet, path: Callable[[Any], Any]) -> Fig1Model:
+                          rrs_set: ConstraintSet, path: Callable[[Any], Any], *,
+                          servo: bool = True) -> Fig1Model:
     """The Fig. 1 controller alone: every box of `build_fig1` but the robot, as a diagram
     with exposed ports (what `diagrams.export.export_fmu` turns into an FMU).
 
@@ -104,35 +106,75 @@ def build_fig1_controller(params: SchemeParams, task: Any, pca_set: ConstraintSe
     sample the controller's inputs, as they sample the robot's state in `build_fig1`; the
     joint controllers read the inputs directly.
 
+    With ``servo=False`` the joint controllers are left out too (they go with the robot:
+    `build_fig1_servoed_robot`) and the controller ends where the paper's pseudo-code does,
+    at SendToJointControllers(q̇_d): output ``qd_cmd`` (chain.n), the held joint-velocity
+    command, in place of ``tau`` (`ALGORITHM_OUTPUTS`).
+
     Parameters
     ----------
     params, task, pca_set, rrs_set, path
         As for `build_fig1`.
+    servo : bool
+        Keep the joint controllers (output τ) or not (output the command q̇_d).
 
     Returns
     -------
     Fig1Model
         ``diagram`` is the controller ``"controller"``: inputs ``q``, ``qd`` (chain.n each:
         the robot's joint positions and speeds), outputs `CONTROLLER_OUTPUTS` (``tau``, the
-        joint torques, and the signals a `diagrams.fig1.analysis.Fig1Analysis` reads).
+        joint torques, and the signals a `diagrams.fig1.analysis.Fig1Analysis` reads), or
+        `ALGORITHM_OUTPUTS` without the servo.
     """
     p = params.validate(task.n)
     pca_set = check_constraint_set(pca_set, task.m, "pca_set")
     rrs_set = check_constraint_set(rrs_set, task.n, "rrs_set")
     gen = PathGenerator(path, lam_range=(0.0, p.lam_end), period=p.T_s)
     d = Diagram("controller")
-    _add_boxes(d, p, task, pca_set, rrs_set, gen, None)
+    _add_boxes(d, p, task, pca_set, rrs_set, gen, None, servo)
     _wire(d)
-    d.expose_input("q", "jc.q", "sensor_q.u")
-    d.expose_input("qd", "jc.qd", "sensor_qd.u")
-    for name, src in CONTROLLER_OUTPUTS.items():
+    if servo:
+        wire(d, _SERVO_ARROW)
+    d.expose_input("q", *(["jc.q"] if servo else []), "sensor_q.u")
+    d.expose_input("qd", *(["jc.qd"] if servo else []), "sensor_qd.u")
+    for name, src in (CONTROLLER_OUTPUTS if servo else ALGORITHM_OUTPUTS).items():
         d.expose_output(name, src)
     return Fig1Model(d, p, task, pca_set, rrs_set, gen, p.lam_end)
 
 
+def build_fig1_servoed_robot(params: SchemeParams, chain: SerialChain, q0: Any, *,
+                             plant: PlantSpec = "native") -> Diagram:
+    """The robot with its joint controllers, the other side of ``build_fig1_controller(...,
+    servo=False)``: input ``qd_cmd`` (the joint-velocity command), outputs ``q``, ``qd``
+    and ``tau`` (chain.n each). The servo reads the robot's state as in `build_fig1`
+    (continuous unless ``params.joint_controller_period`` is set).
+
+    Parameters
+    ----------
+    params : SchemeParams
+        K_dj and the joint controllers' period.
+    chain : SerialChain
+        The robot (also the servo's model).
+    q0 : array_like (chain.n,)
+        Initial joint positions.
+    plant : as for `build_fig1`
+    """
+    q0 = np.asarray(q0, float)
+    d = Diagram("servoed_robot")
+    d.add(jc=_servo(chain, params), robot=_plant(plant, chain, q0))
+    wire(d, "robot.q -> jc.q; robot.qd -> jc.qd; jc.tau -> robot.tau")
+    d.expose_input("qd_cmd", "jc.qd_d")
+    for name in ("q", "qd"):
+        d.expose_output(name, f"robot.{name}")
+    d.expose_output("tau", "jc.tau")
+    return d
+
+
 def _add_boxes(d: Diagram, p: SchemeParams, task: Any, pca_set: ConstraintSet,
-               rrs_set: ConstraintSet, gen: PathGenerator, robot: Block | None) -> None:
-    """Every box of Fig. 1 (the Figs 2-4 ones as sub-diagrams); no robot when None."""
+               rrs_set: ConstraintSet, gen: PathGenerator, robot: Block | None,
+               servo: bool = True) -> None:
+    """Every box of Fig. 1 (the Figs 2-4 ones as sub-diagrams); no robot when None, no joint
+    controllers unless ``servo``."""
     T, TR, n, m = p.T_s, p.T_R, task.n, task.m
     p_ref0 = gen.v(0.0)
     kin = task.compile().kinematics
@@ -147,7 +189,7 @@ def _add_boxes(d: Diagram, p: SchemeParams, task: Any, pca_set: ConstraintSet,
         saa=speed_autoregulation(p, T, m=m, n=n),
         hold=ZeroOrderHold(n=n, period=TR),
         embed=Gain(select.T, period=TR),
-        jc=InverseDynamicsJointController(task.chain, p.K_dj, period=p.joint_controller_period),
+        **({"jc": _servo(task.chain, p)} if servo else {}),
         **({} if robot is None else {"robot": robot}),
         sensor_q=ZeroOrderHold(n=task.chain.n, period=TR),
         sensor_qd=ZeroOrderHold(n=task.chain.n, period=TR),
@@ -160,6 +202,14 @@ def _add_boxes(d: Diagram, p: SchemeParams, task: Any, pca_set: ConstraintSet,
 _ROBOT_ARROWS = """
     robot.q -> jc.q sensor_q.u; robot.qd -> jc.qd sensor_qd.u; jc.tau -> robot.tau
 """
+#: The arrow to the joint controllers: the held joint-velocity command (pseudo-code's
+#: SendToJointControllers).
+_SERVO_ARROW = "embed.y -> jc.qd_d"
+
+
+def _servo(chain: SerialChain, p: SchemeParams) -> Block:
+    """The joint controllers: q̈_dj = K_dj (q̇_d − q̇) through the inverse dynamics."""
+    return InverseDynamicsJointController(chain, p.K_dj, period=p.joint_controller_period)
 
 
 def _wire(d: Diagram) -> None:
@@ -169,7 +219,7 @@ def _wire(d: Diagram) -> None:
         path.p_ref -> pca.p_ref; path.p_ref_dot -> pca.p_ref_dot; path.p_ref_ddot -> pca.p_ref_ddot
         pca.p_star -> p_star_dot.u kin.p_star; p_star_dot.y -> kin.p_star_dot pca.p_star_dot
         kin.pd_dot -> rrs.pd_dot saa.pd_dot; rrs.qd_d -> saa.qd_d hold.u
-        saa.lam_dot -> lam.lam_dot; hold.y -> embed.u; embed.y -> jc.qd_d
+        saa.lam_dot -> lam.lam_dot; hold.y -> embed.u
         sensor_q.y -> q.u; sensor_qd.y -> qd.u; q.y -> kin.q rrs.q; qd.y -> rrs.qd
     """)
 

@@ -28,7 +28,7 @@ from ..diagram import Diagram
 from .analysis import SIGNALS, Fig1Analysis
 from .builder import CONTROLLER_OUTPUTS
 
-__all__ = ["LoopAnalysis", "controller_loop"]
+__all__ = ["LoopAnalysis", "ServoLoopAnalysis", "controller_loop", "servo_loop"]
 
 
 def controller_loop(controller: Block | Diagram, robot: Block, q0: Any,
@@ -68,6 +68,28 @@ def controller_loop(controller: Block | Diagram, robot: Block, q0: Any,
     return d
 
 
+def servo_loop(controller: Block | Diagram, robot: Block | Diagram) -> Diagram:
+    """``robot.q, robot.qd -> controller -> controller.qd_cmd -> robot.qd_cmd``: the Fig. 1
+    loop cut where the pseudo-code sends q̇_d to the joint controllers.
+
+    Parameters
+    ----------
+    controller : Block or Diagram
+        ``build_fig1_controller(..., servo=False)`` or its FMU (exported with
+        ``feedthrough=True`` and run by ``FMUBlock(..., feedthrough=True)``): inputs ``q``,
+        ``qd``, outputs `ALGORITHM_OUTPUTS`.
+    robot : Block or Diagram
+        `build_fig1_servoed_robot` or its FMU: input ``qd_cmd``, outputs ``q``, ``qd``,
+        ``tau``.
+    """
+    d = Diagram("loop")
+    d.add(controller=controller, robot=robot)
+    d.connect("robot.q", "controller.q")
+    d.connect("robot.qd", "controller.qd")
+    d.connect("controller.qd_cmd", "robot.qd_cmd")
+    return d
+
+
 class LoopAnalysis(Fig1Analysis):
     """`Fig1Analysis` of a `controller_loop` run: each role's signal is the controller's
     exposed output of that name (``robot.q``, ``robot.qd`` for the robot's state)."""
@@ -79,3 +101,10 @@ class LoopAnalysis(Fig1Analysis):
             return f"controller.{role}"
         raise KeyError(f"LoopAnalysis: the controller does not expose {SIGNALS[role]!r} "
                        f"(role {role!r}); it exposes {list(CONTROLLER_OUTPUTS)}")
+
+
+class ServoLoopAnalysis(LoopAnalysis):
+    """`LoopAnalysis` of a `servo_loop` run: τ is the servoed robot's output."""
+
+    def name_of(self, role: str) -> str:
+        return "robot.tau" if role == "tau" else super().name_of(role)

@@ -6,7 +6,7 @@ exposes the same signals as the outputs of the exported controller (`CONTROLLER_
 
 from __future__ import annotations
 
-__all__ = ["SIGNALS", "BOUND_REPORTS", "CONTROLLER_OUTPUTS"]
+__all__ = ["SIGNALS", "BOUND_REPORTS", "CONTROLLER_OUTPUTS", "ALGORITHM_OUTPUTS"]
 
 #: The logged signals the analysis reads, by role: the one place their names are written. The
 #: sub-diagrams' signals are read by the names their Figs 2-4 expose (``pca.p_star``, ...),
@@ -27,3 +27,8 @@ BOUND_REPORTS = {"pca": "pca.law", "rrs": "rrs.law"}
 #: RRS's inner null-space basis and J†, which Fig. 4 does not expose).
 CONTROLLER_OUTPUTS = {"tau": SIGNALS["tau"], **{
     role: path for role, path in SIGNALS.items() if role not in ("tau", "q", "qd", "B", "jpinv")}}
+#: The exposed outputs of ``build_fig1_controller(..., servo=False)``: the held joint-velocity
+#: command ``qd_cmd`` sent to the joint controllers, then the same signals as
+#: `CONTROLLER_OUTPUTS` (τ is the servoed robot's output then).
+ALGORITHM_OUTPUTS = {"qd_cmd": "embed.y", **{
+    role: path for role, path in CONTROLLER_OUTPUTS.items() if role != "tau"}}

@@ -17,6 +17,12 @@
  * (no direct feedthrough), so a Jacobi master (inputs and outputs exchanged at the
  * communication points) runs the diagram with its inputs delayed by one base tick.
  *
+ * With SMC_FEEDTHROUGH 1 (export_fmu(..., feedthrough=True)) the outputs at a communication
+ * point are those of the tick there computed with the inputs set there: fmi2GetReal of an
+ * output after fmi2SetReal of an input evaluates the tick (without advancing the state), and
+ * doStep(t, N h0) runs all N ticks with the inputs set at t. A master that sets the inputs,
+ * then reads the outputs (ours: FMUBlock(..., feedthrough=True)) runs the diagram exactly.
+ *
  * Value references (Real): 0..NY-1 outputs, NY..NY+NU-1 inputs, NY+NU..NY+NU+NP-1 tunable
  * parameters.
  */
@@ -41,6 +47,7 @@ typedef struct {
     double u[SMC_NU_1];
     double y[SMC_NY];
     double p[SMC_NP_1];
+    int stale; /* feedthrough: an input or parameter was set since the outputs were computed */
 } Snapshot;
 
 typedef struct {
@@ -104,6 +111,7 @@ static void smc_reset_values(Model *m) {
     memcpy(m->s.u, smc_u_start, sizeof m->s.u);
     memcpy(m->s.p, smc_p_start, sizeof m->s.p);
     memset(m->s.y, 0, sizeof m->s.y);
+    m->s.stale = 0;
 }
 
 static void smc_free_work(Model *m) {
@@ -140,6 +148,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
         return smc_error(m, "fmi2ExitInitializationMode: not in initialization mode");
     smc_write_inputs(m);
     if (smc_outputs(m, "fmi2ExitInitializationMode") != fmi2OK) return fmi2Error;
+    m->s.stale = 0;
     m->s.mode = MODE_STEP;
     return fmi2OK;
 }
@@ -152,6 +161,13 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     Model *m = (Model *)c;
     size_t j;
     SMC_CHECK(c, "fmi2GetReal");
+    /* initialization mode: the outputs at the start time, from the inputs set so far (their
+       start values otherwise), as fmi2ExitInitializationMode computes them */
+    if (m->s.mode == MODE_INIT || (SMC_FEEDTHROUGH && m->s.stale && m->s.mode == MODE_STEP)) {
+        smc_write_inputs(m);
+        if (smc_outputs(m, "fmi2GetReal") != fmi2OK) return fmi2Error;
+        if (m->s.mode == MODE_STEP) m->s.stale = 0;
+    }
     for (j = 0; j < nvr; j++) {
         fmi2ValueReference r = vr[j];
         if (r < VR_U) value[j] = m->s.y[r];
@@ -176,6 +192,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
                              smc_var_name(r));
         else return smc_error(m, "fmi2SetReal: no variable has value reference %u", (unsigned)r);
     }
+    if (nvr > 0) m->s.stale = 1;
     return fmi2OK;
 }
 
@@ -224,6 +241,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
         if (!isfinite(m->s.u[i]))
             return smc_error(m, "fmi2DoStep: input %s is not finite (%g) at t=%g",
                              smc_u_names[i], m->s.u[i], t);
+    if (SMC_FEEDTHROUGH) smc_write_inputs(m); /* every tick of the step sees these inputs */
     for (j = 0; j < n; j++) {
         if (smc_tick(m) != 0) {
             m->s.mode = MODE_ERROR;
@@ -231,8 +249,9 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
                              (m->s.S[0]) * SMC_BASE);
         }
         memcpy(m->s.S, m->S_next, sizeof m->s.S);
-        if (j == 0) smc_write_inputs(m); /* tick 0 of the step saw the previous inputs */
+        if (j == 0 && !SMC_FEEDTHROUGH) smc_write_inputs(m); /* tick 0 saw the previous inputs */
     }
     m->s.time = t + h;
+    m->s.stale = 0;
     return smc_outputs(m, "fmi2DoStep");
 }

@@ -15,10 +15,13 @@ from typing import Any
 import numpy as np
 
 from diagrams.diagram import Diagram
+from diagrams.fig1.builder import build_fig1_controller, build_fig1_servoed_robot
 
-from .params import Section7Params, build_section7_controller
+from .params import Section7Params, build_section7_controller, section7_models
+from .path import flower_path
 
-__all__ = ["CONTROLLER_STEP", "CONTROLLER_TUNABLE", "controller", "initial_state"]
+__all__ = ["CONTROLLER_STEP", "CONTROLLER_TUNABLE", "algorithm", "controller", "initial_state",
+           "servoed_robot"]
 
 #: The communication step of the exported controller: T_s of Section 7.3 (viii), s.
 CONTROLLER_STEP = Section7Params.T_s
@@ -40,3 +43,23 @@ def controller(params: Section7Params | None = None
     its tunable parameters (`CONTROLLER_TUNABLE`)."""
     q0, qd0 = initial_state(params)
     return build_section7_controller(params).diagram, {"q": q0, "qd": qd0}, CONTROLLER_TUNABLE
+
+
+def algorithm(params: Section7Params | None = None
+              ) -> tuple[Diagram, dict[str, Any], tuple[str, ...]]:
+    """The Section 7 controller cut where the pseudo-code sends q̇_d to the joint
+    controllers (``build_fig1_controller(..., servo=False)``: output ``qd_cmd``), its input
+    start values and tunable parameters; export it with ``feedthrough=True``."""
+    p = (params or Section7Params()).validate()
+    task, pca_set, rrs_set = section7_models(p)
+    q0, qd0 = initial_state(p)
+    model = build_fig1_controller(p, task, pca_set, rrs_set, flower_path, servo=False)
+    return model.diagram, {"q": q0, "qd": qd0}, CONTROLLER_TUNABLE
+
+
+def servoed_robot(params: Section7Params | None = None) -> Diagram:
+    """The PUMA-560 of Section 7 with its joint controllers (`build_fig1_servoed_robot`):
+    input ``qd_cmd``, outputs ``q``, ``qd``, ``tau``; the other side of `algorithm`."""
+    p = (params or Section7Params()).validate()
+    task, _, _ = section7_models(p)
+    return build_fig1_servoed_robot(p, task.chain, initial_state(p)[0])
