@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from libcosim_loop import libcosim_run
 
 from blocks.robot.plant import RobotPlant
 from diagrams import Simulator
@@ -89,33 +90,9 @@ def test_exported_controller_passes_fmpy_validate(fmus_built):
 
 def _libcosim_run(ctl_path, plant_path, steps):
     """The two FMUs in libcosim's fixed-step master; q of the robot after each step."""
-    from libcosimpy.CosimExecution import CosimExecution
-    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimObserver import CosimObserver
-    from libcosimpy.CosimSlave import CosimLocalSlave
-
-    log_output_level(CosimLogLevel.ERROR)  # its FMI library logs every call at debug level
-
-    ex = CosimExecution.from_step_size(step_size=round(CONTROLLER_STEP * 1e9))
-    ctl = ex.add_local_slave(CosimLocalSlave(fmu_path=str(ctl_path), instance_name="ctl"))
-    rob = ex.add_local_slave(CosimLocalSlave(fmu_path=str(plant_path), instance_name="robot"))
-    refs = {s: {v.name.decode(): v.reference for v in ex.slave_variables(s)} for s in (ctl, rob)}
     q0, _ = initial_state()
-    for i, v in enumerate(q0):
-        assert ex.real_initial_value(rob, refs[rob][f"q0[{i + 1}]"], float(v))
-    for i in range(1, 7):
-        for name in (f"q[{i}]", f"qd[{i}]"):
-            assert ex.connect_real_variables(rob, refs[rob][name], ctl, refs[ctl][name]) == 0
-        assert ex.connect_real_variables(ctl, refs[ctl][f"tau[{i}]"], rob,
-                                         refs[rob][f"tau[{i}]"]) == 0  # 0: connected
-    obs = CosimObserver.create_last_value()
-    ex.add_observer(obs)
-    q_refs = [refs[rob][f"q[{i}]"] for i in range(1, 7)]
-    out = []
-    for _ in range(steps):
-        assert ex.step()
-        out.append(obs.last_real_values(rob, q_refs))
-    return np.array(out)
+    return libcosim_run(ctl_path, plant_path, CONTROLLER_STEP, steps, ("q", "qd"), ("tau",),
+                        {f"q0[{i + 1}]": v for i, v in enumerate(q0)})
 
 
 def test_libcosim_runs_the_same_loop_to_1e_9(fmus_built):

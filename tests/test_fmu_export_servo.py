@@ -20,6 +20,7 @@ import warnings
 
 import numpy as np
 import pytest
+from libcosim_loop import libcosim_run
 
 from diagrams import Simulator
 from diagrams.cases.section7 import Section7Params, build_section7
@@ -96,29 +97,7 @@ def test_both_fmus_pass_fmpy_validate(fmus_built):
 
 def _libcosim_run(alg_path, rob_path, steps):
     """The two FMUs in libcosim's fixed-step master; q of the robot after each step."""
-    from libcosimpy.CosimExecution import CosimExecution
-    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimObserver import CosimObserver
-    from libcosimpy.CosimSlave import CosimLocalSlave
-
-    log_output_level(CosimLogLevel.ERROR)
-    ex = CosimExecution.from_step_size(step_size=round(CONTROLLER_STEP * 1e9))
-    alg = ex.add_local_slave(CosimLocalSlave(fmu_path=str(alg_path), instance_name="alg"))
-    rob = ex.add_local_slave(CosimLocalSlave(fmu_path=str(rob_path), instance_name="robot"))
-    refs = {s: {v.name.decode(): v.reference for v in ex.slave_variables(s)} for s in (alg, rob)}
-    for i in range(1, 7):
-        for name in (f"q[{i}]", f"qd[{i}]"):
-            assert ex.connect_real_variables(rob, refs[rob][name], alg, refs[alg][name]) == 0
-        assert ex.connect_real_variables(alg, refs[alg][f"qd_cmd[{i}]"], rob,
-                                         refs[rob][f"qd_cmd[{i}]"]) == 0
-    obs = CosimObserver.create_last_value()
-    ex.add_observer(obs)
-    q_refs = [refs[rob][f"q[{i}]"] for i in range(1, 7)]
-    out = []
-    for _ in range(steps):
-        assert ex.step()
-        out.append(obs.last_real_values(rob, q_refs))
-    return np.array(out)
+    return libcosim_run(alg_path, rob_path, CONTROLLER_STEP, steps, ("q", "qd"), ("qd_cmd",))
 
 
 def test_libcosim_runs_the_two_fmus_as_our_jacobi_reading_to_1e_9(fmus_built):
