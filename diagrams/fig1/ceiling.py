@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from .builder import Fig1Model
-from .compare import VariantRun, chattering, record, run_variant
+from .compare import VariantRun, record, run_variant
 
 __all__ = ["CEILINGS", "ceiling_study", "ceiling_row", "fixed_row", "ceiling_table"]
 
@@ -56,17 +56,15 @@ def _below(model: Fig1Model, res: Any) -> tuple[int, int, float]:
 
 
 def _row(run: VariantRun, ceiling: float | None) -> dict[str, Any]:
-    a = run.analysis
-    s = a.summary
     rec = record(run)
-    ticks, intervals, worst = _below(run.model, a.results)
+    ticks, intervals, worst = _below(run.model, run.analysis.results)
     return {
-        "variant": run.name, "ceiling": ceiling, "finished": bool(s["finished"]),
-        "t_finish": s["t_finish"], "ticks_below": ticks, "intervals_below": intervals,
+        "variant": run.name, "ceiling": ceiling, "finished": bool(rec["finished"]),
+        "t_finish": rec["t_finish"], "ticks_below": ticks, "intervals_below": intervals,
         "worst_bound_over_gain": worst,
-        "tracking_error_max": s["tracking_error_after"]["max"],
-        "tracking_error_rms": s["tracking_error_after"]["rms"],
-        "qd_d_total_variation": chattering(a)["qd_d_total_variation"],
+        "tracking_error_max": rec["tracking_error_after"]["max"],
+        "tracking_error_rms": rec["tracking_error_after"]["rms"],
+        "qd_d_total_variation": rec["chattering"]["qd_d_total_variation"],
         "max_joint_speed_over_limit": max(rec["joint_speed_after"]["max_over_limit"]),
         "claims_held": rec["claims_held"],
     }

@@ -52,19 +52,27 @@ def controller_loop(controller: Block | Diagram, robot: Block, q0: Any,
     Diagram
         ``"loop"`` with blocks ``controller`` and ``robot`` (and ``delay_q``, ``delay_qd``).
     """
+    if delay is None:
+        return _closed(controller, robot, "tau")
     q0 = np.asarray(q0, float)
     d = Diagram("loop")
-    d.add(controller=controller, robot=robot)
-    if delay is None:
-        d.connect("robot.q", "controller.q")
-        d.connect("robot.qd", "controller.qd")
-    else:
-        d.add(delay_q=UnitDelay(n=q0.size, x0=q0, period=delay),
-              delay_qd=UnitDelay(n=q0.size, period=delay))
-        for s in ("q", "qd"):
-            d.connect(f"robot.{s}", f"delay_{s}.u")
-            d.connect(f"delay_{s}.y", f"controller.{s}")
+    d.add(controller=controller, robot=robot,
+          delay_q=UnitDelay(n=q0.size, x0=q0, period=delay),
+          delay_qd=UnitDelay(n=q0.size, period=delay))
+    for s in ("q", "qd"):
+        d.connect(f"robot.{s}", f"delay_{s}.u")
+        d.connect(f"delay_{s}.y", f"controller.{s}")
     d.connect("controller.tau", "robot.tau")
+    return d
+
+
+def _closed(controller: Block | Diagram, robot: Block | Diagram, command: str) -> Diagram:
+    """``robot.q, robot.qd -> controller -> controller.<command> -> robot.<command>``."""
+    d = Diagram("loop")
+    d.add(controller=controller, robot=robot)
+    d.connect("robot.q", "controller.q")
+    d.connect("robot.qd", "controller.qd")
+    d.connect(f"controller.{command}", f"robot.{command}")
     return d
 
 
@@ -82,12 +90,7 @@ def servo_loop(controller: Block | Diagram, robot: Block | Diagram) -> Diagram:
         `build_fig1_servoed_robot` or its FMU: input ``qd_cmd``, outputs ``q``, ``qd``,
         ``tau``.
     """
-    d = Diagram("loop")
-    d.add(controller=controller, robot=robot)
-    d.connect("robot.q", "controller.q")
-    d.connect("robot.qd", "controller.qd")
-    d.connect("controller.qd_cmd", "robot.qd_cmd")
-    return d
+    return _closed(controller, robot, "qd_cmd")
 
 
 class LoopAnalysis(Fig1Analysis):

@@ -15,10 +15,9 @@ from typing import Any
 import numpy as np
 
 from diagrams.diagram import Diagram
-from diagrams.fig1.builder import build_fig1_controller, build_fig1_servoed_robot
+from diagrams.fig1.builder import build_fig1_servoed_robot
 
 from .params import Section7Params, build_section7_controller, section7_models
-from .path import flower_path
 
 __all__ = ["CONTROLLER_STEP", "CONTROLLER_TUNABLE", "algorithm", "controller", "initial_state",
            "servoed_robot"]
@@ -50,11 +49,9 @@ def algorithm(params: Section7Params | None = None
     """The Section 7 controller cut where the pseudo-code sends q̇_d to the joint
     controllers (``build_fig1_controller(..., servo=False)``: output ``qd_cmd``), its input
     start values and tunable parameters; export it with ``feedthrough=True``."""
-    p = (params or Section7Params()).validate()
-    task, pca_set, rrs_set = section7_models(p)
-    q0, qd0 = initial_state(p)
-    model = build_fig1_controller(p, task, pca_set, rrs_set, flower_path, servo=False)
-    return model.diagram, {"q": q0, "qd": qd0}, CONTROLLER_TUNABLE
+    q0, qd0 = initial_state(params)
+    return (build_section7_controller(params, servo=False).diagram, {"q": q0, "qd": qd0},
+            CONTROLLER_TUNABLE)
 
 
 def servoed_robot(params: Section7Params | None = None) -> Diagram:

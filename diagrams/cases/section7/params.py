@@ -177,14 +177,16 @@ def build_section7(
     return model
 
 
-def build_section7_controller(params: Section7Params | None = None) -> Fig1Model:
+def build_section7_controller(params: Section7Params | None = None, *,
+                              servo: bool = True) -> Fig1Model:
     """The Section 7 controller: the Fig. 1 diagram of `build_section7` without the robot,
     inputs ``q``, ``qd`` (6 each), outputs ``tau`` (6) and the analysis' signals
     (`diagrams.fig1.builder.build_fig1_controller`); what ``smcosim export-fmu`` exports.
+    ``servo=False`` leaves the joint controllers out too (output ``qd_cmd``).
     """
     p = (params or Section7Params()).validate()
     task, pca_set, rrs_set = section7_models(p)
-    return build_fig1_controller(p, task, pca_set, rrs_set, flower_path)
+    return build_fig1_controller(p, task, pca_set, rrs_set, flower_path, servo=servo)
 
 
 def _check_initial_error(p: Section7Params, model: Fig1Model) -> None:
