@@ -16,6 +16,8 @@ from .errors import (
     UnconnectedInputError,
     UnknownPortError,
 )
+from .plan import Plan
+from .protocol import SimulatorProtocol
 from .results import Results, ResultsFormatError
 from .simulator import Simulator
 
@@ -31,12 +33,14 @@ __all__ = [
     "NonFiniteValueError",
     "OutputShapeError",
     "PeriodError",
+    "Plan",
     "Results",
     "ResultsFormatError",
     "ShapeMismatchError",
     "SimulationError",
     "SimulationInterrupted",
     "Simulator",
+    "SimulatorProtocol",
     "UnconnectedInputError",
     "UnknownPortError",
 ]

@@ -38,13 +38,14 @@ import numpy as np
 
 from blocks.core import StopSimulation
 
+from .context import Context
 from .errors import SimulationError
 from .integration import BlockFailure
+from .plan import Plan
 from .schedule import continuous_feeders
 
 if TYPE_CHECKING:  # pragma: no cover
     from .schedule import Entry as _Entry
-    from .simulator import Simulator
 
 __all__ = ["EventStepper", "EVENT_TOL", "MAX_EVENTS_PER_TICK"]
 
@@ -59,23 +60,25 @@ class EventStepper:
 
     Parameters
     ----------
-    sim : Simulator
-        The simulator, after `~diagrams.simulator.Simulator.reset` (states exist).
+    plan : Plan
+        The diagram's plan.
+    ctx : Context
+        The run's state (states exist): the stepper reads and advances it.
     tol : float
         Width of the located bracket, s.
     """
 
-    def __init__(self, sim: Simulator, tol: float = EVENT_TOL) -> None:
-        self.sim = sim
+    def __init__(self, plan: Plan, ctx: Context, tol: float = EVENT_TOL) -> None:
+        self.plan, self.ctx = plan, ctx
         self.tol = float(tol)
-        self.blocks: list[_Entry] = [e for e in sim._cont_all if e.block.has_events]
+        self.blocks: list[_Entry] = [e for e in plan.continuous if e.block.has_events]
         for e in self.blocks:
-            if e.bi not in sim._cslices:
+            if e.bi not in ctx.cslices:
                 raise SimulationError(
                     f"block {e.name!r} declares events but has no continuous state: an event "
                     "changes a block through its state (initial_state() must return one)",
                     e.name, 0.0, {}, None)
-        self.slices = [sim._cslices[e.bi] for e in self.blocks]
+        self.slices = [ctx.cslices[e.bi] for e in self.blocks]
         self.n_ind = [int(e.block.n_events) for e in self.blocks]
         self.outs = self._feeding_outputs()
         self.g_prev: list[np.ndarray] | None = None
@@ -85,9 +88,8 @@ class EventStepper:
     def _feeding_outputs(self) -> list[tuple[_Entry, slice | None]]:
         """Continuous blocks whose outputs an event block reads (directly or through other
         continuous blocks), in evaluation order: recomputed wherever the guards are."""
-        sim = self.sim
-        needed = continuous_feeders(self.blocks, sim._owner)
-        return [(e, sim._cslices.get(e.bi)) for e in sim._cont_all
+        needed = continuous_feeders(self.blocks, self.plan.owner)
+        return [(e, self.ctx.cslices.get(e.bi)) for e in self.plan.continuous
                 if e.bi in needed and e.out is not None]
 
     # -- evaluations ---------------------------------------------------------------------------
@@ -102,7 +104,7 @@ class EventStepper:
             raise BlockFailure(e, method, exc) from exc
 
     def _outputs(self, t: float, X: np.ndarray) -> None:
-        vals, states = self.sim.vals, self.sim.states
+        vals, states = self.ctx.vals, self.ctx.states
         for e, s in self.outs:
             y = self._call(e, "output", e.out, t, states[e.bi] if s is None else X[s],
                            e.get(vals))
@@ -114,7 +116,7 @@ class EventStepper:
     def _guards(self, t: float, X: np.ndarray) -> list[np.ndarray]:
         """Every event block's guard values at (t, X), inputs recomputed."""
         self._outputs(t, X)
-        vals = self.sim.vals
+        vals = self.ctx.vals
         out = []
         for e, s, n in zip(self.blocks, self.slices, self.n_ind, strict=True):
             if not n:
@@ -137,16 +139,16 @@ class EventStepper:
 
     def _segment(self, t0: float, X0: np.ndarray, dt: float) -> np.ndarray:
         """The state at t0 + dt: one RK4 step of size dt from (t0, X0), or solve_ivp."""
-        sim = self.sim
+        step = self.ctx.continuous
         if dt <= 0:
             return X0
 
         def f(tt: float, xx: np.ndarray) -> np.ndarray:
             d = np.empty_like(xx)
-            sim._eval_cont(tt, xx, d)
+            step.evaluate(tt, xx, d)
             return d
 
-        if sim.integrator == "rk4":
+        if step.integrator == "rk4":
             k1 = f(t0, X0)
             k2 = f(t0 + 0.5 * dt, X0 + 0.5 * dt * k1)
             k3 = f(t0 + 0.5 * dt, X0 + 0.5 * dt * k2)
@@ -154,8 +156,7 @@ class EventStepper:
             return X0 + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         from scipy.integrate import solve_ivp
 
-        sol = solve_ivp(f, (t0, t0 + dt), X0.copy(), method=sim.method, rtol=sim.rtol,
-                        atol=sim.atol)
+        sol = solve_ivp(f, (t0, t0 + dt), X0.copy(), **step.options)
         if not sol.success:
             raise RuntimeError(f"solve_ivp failed: {sol.message}")
         return sol.y[:, -1].copy()
@@ -163,9 +164,8 @@ class EventStepper:
     # -- one base tick -------------------------------------------------------------------------
     def integrate(self, t: float, h: float) -> None:
         """Integrate [t, t + h] handling every event inside; leaves the state at t + h."""
-        sim = self.sim
         t_end = t + h
-        X = sim.X
+        X = self.ctx.X
         g = self._guards(t, X)
         if self.g_prev is not None:  # a discrete input moved a guard at the tick
             X, g = self._handle(t, X, g, self._crossed(self.g_prev, g), "input", t_end)
@@ -192,7 +192,7 @@ class EventStepper:
                     f"t={t_end:.9g} s (chattering: a Zeno model, or a guard that a reset does "
                     "not move out of its new domain)", self.blocks[0].name, t, {}, None)
         self.g_prev = g
-        sim._advance(X, t)
+        self.ctx.advance(X, t)
 
     def _time_events(self, t: float) -> dict[int, float]:
         """Block index -> its next time event as seen at ``t``."""
@@ -247,8 +247,7 @@ class EventStepper:
                 due: set[int] | frozenset = frozenset(),
                 step_end: bool = False) -> tuple[np.ndarray, list[np.ndarray]]:
         """Let every block with an event at ``t`` reset its state; the new (X, guards)."""
-        sim = self.sim
-        vals = sim.vals
+        vals = self.ctx.vals
         hit = []
         for j, e in enumerate(self.blocks):
             c = None if crossed is None else crossed[j]
@@ -274,7 +273,7 @@ class EventStepper:
                 stop.block, stop.time = e.name, t
                 self.log.append(self._entry(t, e.name, why, c) | {"stop": stop.reason})
                 if abs(t - t_end) <= self.tol:  # at the tick: log its outputs, then stop
-                    sim._stop_request = stop
+                    self.ctx.stop_request = stop
                     return X, g
                 raise
             xn = np.asarray(xn, dtype=float).reshape(-1)

@@ -11,12 +11,13 @@ import warnings
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from types import FrameType
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from blocks.core import StopSimulation
 
+from .context import Context
 from .errors import (
     DiagramError,
     NonFiniteValueError,
@@ -26,11 +27,9 @@ from .errors import (
 )
 from .integration import BlockFailure
 from .logs import Log, check_output_value
+from .plan import Plan
 from .progress import Progress
 from .schedule import Entry, Tick
-
-if TYPE_CHECKING:
-    from .simulator import Simulator
 
 __all__ = ["PredicateFailure", "RunState", "block_failure", "failure", "finalize_all", "listed",
            "recorded_warnings", "stopped"]
@@ -40,19 +39,42 @@ Probe = tuple[int, str, Callable[[np.ndarray], Any]]
 
 @dataclass
 class RunState:
-    """The bookkeeping of one run: where it is, for the report when it ends early."""
+    """The bookkeeping of one run of ``ctx``: where it is, for the report when it ends
+    early (the tick counter, time and logs are the context's)."""
 
-    log: Log
+    ctx: Context
     k_end: int
     bar: Progress
     stop: Probe | None
     prog: Probe | None
     wall0: float = field(default_factory=time.perf_counter)
-    k: int = 0  # ticks completed
-    t: float = 0.0
     tick: Tick | None = None  # the tick function that raised
     entry: tuple[Entry, str] | None = None  # the block and method running at tick 0
     reason: str = "t_end"
+
+    @property
+    def log(self) -> Log:
+        """The run's logs."""
+        assert self.ctx.log is not None
+        return self.ctx.log
+
+    @property
+    def k(self) -> int:
+        """Ticks completed (the context's tick counter)."""
+        return self.ctx.k
+
+    @k.setter
+    def k(self, value: int) -> None:
+        self.ctx.k = value
+
+    @property
+    def t(self) -> float:
+        """The time of the last tick started, s."""
+        return self.ctx.t
+
+    @t.setter
+    def t(self, value: float) -> None:
+        self.ctx.t = value
 
     def results(self, reason: str, complete: bool = False) -> Any:
         """The results logged so far (see `Log.results`)."""
@@ -100,7 +122,7 @@ def stopped(r: RunState, stop: StopSimulation) -> None:
         f" at t={when:.9g} s" + (f": {stop.reason}" if stop.reason else "")
 
 
-def failure(sim: Simulator, r: RunState, exc: BaseException) -> BaseException:
+def failure(plan: Plan, r: RunState, exc: BaseException) -> BaseException:
     """What to raise for ``exc``: a `SimulationError` naming the place, with the results;
     a `SimulationInterrupted` on Ctrl-C; ``exc`` itself when it is not a run failure."""
     if isinstance(exc, DiagramError):
@@ -111,7 +133,7 @@ def failure(sim: Simulator, r: RunState, exc: BaseException) -> BaseException:
             "are in .results", None, r.t, {}, r.results("interrupted", complete=True))
     if not isinstance(exc, Exception):
         return exc  # SystemExit, GeneratorExit: not ours to translate
-    if isinstance(exc, NonFiniteValueError) and exc.block in sim._cstate_names:
+    if isinstance(exc, NonFiniteValueError) and exc.block in r.ctx.cstate_names:
         try:  # a non-finite state: a logged non-finite input is the real culprit
             r.log.check_finite()
         except SimulationError as first:
@@ -120,7 +142,7 @@ def failure(sim: Simulator, r: RunState, exc: BaseException) -> BaseException:
     if isinstance(exc, SimulationError):
         err = exc
     elif isinstance(exc, BlockFailure):
-        err = block_failure(sim, exc.entry, exc.method, r.t, exc.exc)
+        err = block_failure(plan, r.ctx.vals, exc.entry, exc.method, r.t, exc.exc)
         err.add_note(f"while integrating the continuous states from t={r.t:.6g} s")
     elif isinstance(exc, PredicateFailure):
         err = predicate_failure(exc, r.t)
@@ -130,7 +152,7 @@ def failure(sim: Simulator, r: RunState, exc: BaseException) -> BaseException:
             err = SimulationError(f"run failed at t={r.t:.6g} s: {type(exc).__name__}: {exc}",
                                   None, r.t, {}, None)
         else:
-            err = block_failure(sim, at[0], at[1], r.t, exc)
+            err = block_failure(plan, r.ctx.vals, at[0], at[1], r.t, exc)
     err.results = res
     return err
 
@@ -147,33 +169,34 @@ def _fmt_inputs(ins: dict[str, Any]) -> str:
     return ", ".join(f"{n}={np.array2string(np.asarray(v), precision=6)}" for n, v in ins.items())
 
 
-def _bad_value(sim: Simulator, slot: int, t: float) -> OutputShapeError | None:
+def _bad_value(plan: Plan, vals: list[Any], slot: int, t: float) -> OutputShapeError | None:
     """The shape/type error of the value in ``slot`` (None if it is as declared)."""
-    owner = sim._owner[slot]
+    owner = plan.owner[slot]
     try:
-        check_output_value(owner, slot - owner.o0, sim.vals[slot], sim._shapes[slot], t,
-                           sim.exposed_as(slot))
+        check_output_value(owner, slot - owner.o0, vals[slot], plan.shapes[slot], t,
+                           plan.exposed_as(slot))
     except OutputShapeError as err:
         return err
     return None
 
 
-def block_failure(sim: Simulator, e: Entry, method: str, t: float,
+def block_failure(plan: Plan, vals: list[Any], e: Entry, method: str, t: float,
                   exc: BaseException) -> SimulationError:
-    """The `SimulationError` for block ``e`` raising ``exc`` in ``method`` at ``t``.
+    """The `SimulationError` for block ``e`` raising ``exc`` in ``method`` at ``t`` (the
+    run's output slots ``vals``).
 
     A malformed value is blamed on its producer: if one of ``e``'s inputs (or its own
     output, stored before it raised) is not a numeric array of the declared shape, the error
     is an `OutputShapeError` naming the block and port that produced it.
     """
     for i in (*e.idx, *range(e.o0, e.o0 + e.no)):
-        bad = _bad_value(sim, i, t)
+        bad = _bad_value(plan, vals, i, t)
         if bad is not None:
             if i in e.idx:
                 bad.args = (f"{bad.args[0]}; its reader {e.label()} then failed: "
                             f"{type(exc).__name__}: {exc}",)
             return bad
-    ins = {p.name: sim.vals[i] for p, i in zip(e.block.inputs, e.idx, strict=True)}
+    ins = {p.name: vals[i] for p, i in zip(e.block.inputs, e.idx, strict=True)}
     hint = ""
     if isinstance(exc, ValueError) and "read-only" in str(exc):
         hint = ("\n  the arrays a block receives (inputs and state) are read-only: the block "

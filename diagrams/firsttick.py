@@ -14,30 +14,32 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .context import Context
 from .errors import DiagramError, NonFiniteValueError
+from .failures import RunState
 from .logs import check_output_value
+from .plan import Plan
 
 if TYPE_CHECKING:
-    from .failures import RunState
     from .schedule import Entry
-    from .simulator import Simulator
 
 __all__ = ["first_tick"]
 
 
-def first_tick(sim: Simulator, r: RunState) -> None:
-    """Outputs (checked, read-only, logged) and updates of tick 0; ``r.entry`` tells which
-    block is running, for the failure report."""
-    vals, states, log = sim.vals, sim.states, r.log
-    outs, upds = sim.schedule.pattern(sim.schedule.due(0))
+def first_tick(plan: Plan, r: RunState) -> None:
+    """Outputs (checked, read-only, logged) and updates of tick 0 of the run ``r``;
+    ``r.entry`` tells which block is running, for the failure report."""
+    ctx = r.ctx
+    vals, states, log = ctx.vals, ctx.states, r.log
+    outs, upds = plan.schedule.pattern(plan.tick_pattern(0))
     for e in outs:
         r.entry = (e, "output")
         y = e.out(0.0, states[e.bi], e.get(vals))
-        ys = _checked_outputs(sim, e, y)
+        ys = _checked_outputs(plan, e, y)
         for j, v in enumerate(ys):
             vals[e.o0 + j] = v
             v.setflags(write=False)
-        _check_declared_feedthrough(sim, e, ys)
+        _check_declared_feedthrough(ctx, e, ys)
         if e.bi in log.refs:
             log.refs[e.bi][0] = y
             log.counts[e.bi] = 1
@@ -47,25 +49,25 @@ def first_tick(sim: Simulator, r: RunState) -> None:
     r.entry = None
 
 
-def _checked_outputs(sim: Simulator, e: Entry, y: Any) -> tuple[np.ndarray, ...]:
+def _checked_outputs(plan: Plan, e: Entry, y: Any) -> tuple[np.ndarray, ...]:
     ys = (y,) if e.no == 1 else tuple(y)
     if len(ys) != e.no:
         raise DiagramError(f"block {e.name!r} returned {len(ys)} outputs, it declares {e.no}")
     for j, v in enumerate(ys):
-        want = sim._shapes[e.o0 + j]
+        want = plan.shapes[e.o0 + j]
         if isinstance(v, np.ndarray) and v.shape != want:  # the historical message
             raise DiagramError(f"block {e.name!r} output {e.block.outputs[j].name!r} has "
                                f"shape {v.shape}, declared {want}")
-        check_output_value(e, j, v, want, 0.0, sim.exposed_as(e.o0 + j))
+        check_output_value(e, j, v, want, 0.0, plan.exposed_as(e.o0 + j))
         if not np.isfinite(v).all():
             raise NonFiniteValueError(
-                f"non-finite value in output {sim.port_label(e.o0 + j)!r} of block "
+                f"non-finite value in output {plan.port_label(e.o0 + j)!r} of block "
                 f"{e.label()} at t=0 s: {np.array2string(v, precision=6)} (a NaN or inf "
                 "parameter, initial state or input?)", e.name, 0.0, {}, None)
     return ys
 
 
-def _check_declared_feedthrough(sim: Simulator, e: Entry, ys: tuple[Any, ...]) -> None:
+def _check_declared_feedthrough(ctx: Context, e: Entry, ys: tuple[Any, ...]) -> None:
     """An output declared state-only (feedthrough=False) must not change when the inputs
     do: probe it once with shifted inputs. A wrong declaration would otherwise let readers
     silently see a value computed before its inputs were (a one-tick lag). The inputs are
@@ -73,8 +75,8 @@ def _check_declared_feedthrough(sim: Simulator, e: Entry, ys: tuple[Any, ...]) -
     state_only = [j for j, p in enumerate(e.block.outputs) if not p.feedthrough]
     if not e.idx or not state_only:
         return
-    shifted = tuple(np.asarray(sim.vals[i], dtype=float) * 1.25 + 0.5 for i in e.idx)
-    y2 = e.out(0.0, sim.states[e.bi], shifted)
+    shifted = tuple(np.asarray(ctx.vals[i], dtype=float) * 1.25 + 0.5 for i in e.idx)
+    y2 = e.out(0.0, ctx.states[e.bi], shifted)
     y2s = (y2,) if e.no == 1 else tuple(y2)
     for j in state_only:
         if not np.array_equal(np.asarray(ys[j]), np.asarray(y2s[j]), equal_nan=True):

@@ -25,11 +25,11 @@ from .errors import LogSizeError, NonFiniteValueError, OutputShapeError
 from .results import Results
 
 if TYPE_CHECKING:
+    from .plan import Plan
     from .schedule import Entry
-    from .simulator import Simulator
 
-__all__ = ["CHECK_EVERY", "Log", "check_log_size", "check_output_value", "package_versions",
-           "summarize_blocks"]
+__all__ = ["CHECK_EVERY", "Log", "check_log_size", "check_output_value", "first_firing",
+           "package_versions", "run_metadata", "summarize_blocks"]
 
 CHECK_EVERY = 1024  # ticks between moves (and finiteness checks) of the logs
 
@@ -52,24 +52,28 @@ def check_output_value(e: Entry, j: int, v: Any, want: tuple[int, ...], t: float
                                t, {}, None)
 
 
-class Log:
-    """Preallocated logs of one run of ``sim`` up to tick ``k_end``."""
+def first_firing(stride: int, k0: int) -> int:
+    """The index of a block's first firing at or after tick ``k0`` (ceil(k0 / stride))."""
+    return -(-k0 // stride)
 
-    def __init__(self, sim: Simulator, k_end: int) -> None:
-        self.sim = sim
-        self.counts = [0] * len(sim.entries)
+
+class Log:
+    """Preallocated logs of the slots ``slots`` of one run of ``plan`` from tick ``k0`` (a
+    run started from a snapshot) up to tick ``k_end``; metadata as `run_metadata` takes it."""
+
+    def __init__(self, plan: Plan, slots: tuple[int, ...], k_end: int, k0: int = 0,
+                 engine: dict[str, Any] | None = None) -> None:
+        self.plan, self.k0, self.engine = plan, k0, dict(engine or {})
+        self.counts = [0] * len(plan.entries)
         self.bufs: dict[int, np.ndarray] = {}
         self.refs: dict[int, list[Any]] = {}  # by block index
-        self.owner: dict[int, Entry] = {}
+        self.owner = plan.owner
         self.slots: dict[int, list[tuple[int, int | None]]] = {}  # block -> (slot, port j)
         self.moved: dict[int, int] = {}
-        for e in sim.entries:
-            for j in range(e.no):
-                self.owner[e.o0 + j] = e
-        for s in sim._log_slots:
+        for s in slots:
             e = self.owner[s]
-            n = k_end // e.stride + 1
-            self.bufs[s] = np.full((n,) + sim._shapes[s], np.nan)
+            n = max(0, k_end // e.stride - first_firing(e.stride, k0) + 1)
+            self.bufs[s] = np.full((n,) + plan.shapes[s], np.nan)
             if e.bi not in self.refs:
                 self.refs[e.bi] = [None] * n
                 self.slots[e.bi] = []
@@ -77,7 +81,8 @@ class Log:
             self.slots[e.bi].append((s, None if e.no == 1 else s - e.o0))
 
     def _time(self, e: Entry, j: int) -> float:
-        base = self.sim.base
+        base = self.plan.base
+        j += first_firing(e.stride, self.k0)
         return j * e.stride * base.numerator / base.denominator
 
     def _batch(self, s: int, j: int | None, c0: int, c: int
@@ -87,7 +92,7 @@ class Log:
         e = self.owner[s]
         refs = self.refs[e.bi][c0:c]
         vs = refs if j is None else [r[j] for r in refs]
-        want = self.sim._shapes[s]
+        want = self.plan.shapes[s]
         if set(map(type, vs)) == {np.ndarray}:
             try:
                 arr = np.array(vs)
@@ -98,7 +103,7 @@ class Log:
         for i, v in enumerate(vs):  # find the first bad sample, to name it
             try:
                 check_output_value(e, s - e.o0, v, want, self._time(e, c0 + i),
-                                   self.sim.exposed_as(s))
+                                   self.plan.exposed_as(s))
             except OutputShapeError as err:
                 return np.array(vs[:i]).reshape((i,) + want), err
         return np.array(vs), None  # e.g. ndarray subclasses: each sample checked above
@@ -140,14 +145,14 @@ class Log:
         if first is not None:
             tj, s, e = first
             raise NonFiniteValueError(
-                f"non-finite value in output {self.sim.port_label(s)!r} of block {e.name!r} "
+                f"non-finite value in output {self.plan.port_label(s)!r} of block {e.name!r} "
                 f"at t={tj:.6g} s", e.name, tj, {}, None,
             )
 
     def results(self, k: int, wall: float, reason: str, complete: bool = False) -> Results:
         """Results of ticks ``0..k-1`` (and what was logged of tick ``k`` unless
         ``complete``); samples that fail the shape check are cut off, not broadcast."""
-        sim = self.sim
+        plan = self.plan
         try:
             self.move()  # what was logged since the last check (NaN kept as logged)
         except OutputShapeError:
@@ -156,12 +161,12 @@ class Log:
         for s, buf in self.bufs.items():
             e = self.owner[s]
             n = self.moved[e.bi]
-            if complete:
-                n = min(n, -(-k // e.stride))  # firings at ticks < k
-            signals[sim._slot_names[s]] = buf[:n]
-            strides[sim._slot_names[s]] = e.stride
-        return Results(signals, strides, sim.base, _metadata(sim, k, wall, reason),
-                       aliases=sim._aliases)
+            if complete:  # firings at ticks k0..k-1
+                n = min(n, first_firing(e.stride, k) - first_firing(e.stride, self.k0))
+            signals[plan.slot_names[s]] = buf[:n]
+            strides[plan.slot_names[s]] = e.stride
+        meta = run_metadata(plan, k, wall, reason, self.k0, **self.engine)
+        return Results(signals, strides, plan.base, meta, aliases=dict(plan.aliases))
 
 
 def summarize_blocks(entries: list[Entry], res: Results) -> None:
@@ -199,56 +204,59 @@ def _gib(n: float) -> str:
     return f"{n / 2**30:.3g} GiB" if n >= 2**30 else f"{n / 2**20:.3g} MiB"
 
 
-def check_log_size(sim: Simulator, k_end: int, t_end: float) -> None:
-    """Refuse a run whose preallocated logs would not fit (``sim.max_log_bytes``, else the
-    memory available), naming the biggest signals: before anything is allocated."""
+def check_log_size(plan: Plan, slots: tuple[int, ...], k_end: int, t_end: float,
+                   max_log_bytes: int | None) -> None:
+    """Refuse a run whose preallocated logs of ``slots`` would not fit (``max_log_bytes``,
+    else the memory available), naming the biggest signals: before anything is allocated."""
     sizes: dict[str, int] = {}
     blocks: set[int] = set()
-    for s in sim._log_slots:
-        e = sim._owner[s]
+    for s in slots:
+        e = plan.owner[s]
         n = k_end // e.stride + 1
-        sizes[sim._slot_names[s]] = n * 8 * math.prod(sim._shapes[s])
+        sizes[plan.slot_names[s]] = n * 8 * math.prod(plan.shapes[s])
         if e.bi not in blocks:  # the block's list of references, 8 bytes per sample
             blocks.add(e.bi)
-            sizes[sim._slot_names[s]] += n * 8
+            sizes[plan.slot_names[s]] += n * 8
     total = sum(sizes.values())
-    limit = sim.max_log_bytes if sim.max_log_bytes is not None else _available_memory()
+    limit = max_log_bytes if max_log_bytes is not None else _available_memory()
     if limit is None or total <= limit:
         return
     top = sorted(sizes, key=lambda n: -sizes[n])[:5]
     raise LogSizeError(
-        f"{sim.diagram.name}: the logs of run({t_end!r}) ({k_end + 1} ticks) would take "
+        f"{plan.name}: the logs of run({t_end!r}) ({k_end + 1} ticks) would take "
         f"{_gib(total)}, more than the {_gib(limit)} "
-        + ("allowed (max_log_bytes)" if sim.max_log_bytes is not None else "of memory available")
+        + ("allowed (max_log_bytes)" if max_log_bytes is not None else "of memory available")
         + "; biggest: " + ", ".join(f"{n} {_gib(sizes[n])}" for n in top)
         + ". Log fewer signals (Simulator(..., log=[...]) or log=None) or run a shorter time")
 
 
-def _metadata(sim: Simulator, k: int, wall: float, reason: str) -> dict[str, Any]:
-    base: Fraction = sim.base
-    return {
-        "diagram": sim.diagram.name,
+def run_metadata(plan: Plan, k: int, wall: float, reason: str, k0: int = 0,
+                 integrator: str = "rk4", options: dict[str, Any] | None = None,
+                 **engine: Any) -> dict[str, Any]:
+    """The results metadata of a run of ``plan`` that ended before tick ``k`` (both modes):
+    the diagram, base tick, ticks, stop reason, integrator, wall time, every block's type,
+    period and parameters, the package versions; ``start_tick`` when it started from a
+    snapshot at tick ``k0``; then ``engine``'s own entries (the compiled mode's)."""
+    base: Fraction = plan.base
+    meta = {
+        "diagram": plan.name,
         "base_tick": str(base),
         "ticks": k,
         "t_final": (k - 1) * base.numerator / base.denominator,
         "stop_reason": reason,
-        "integrator": sim.integrator,
-        "integrator_step": float(base) if sim.integrator == "rk4" else None,
-        "integrator_options": (
-            {"method": sim.method, "rtol": sim.rtol, "atol": sim.atol}
-            if sim.integrator == "solve_ivp" else {}
-        ),
+        "integrator": integrator,
+        "integrator_step": float(base) if integrator == "rk4" else None,
+        "integrator_options": dict(options or {}) if integrator == "solve_ivp" else {},
         "wall_s": wall,
-        "blocks": {
-            e.name: {
-                "type": type(e.block).__name__,
-                "period": None if e.block.period is None else str(e.block.period),
-                "parameters": e.block.parameters(),
-            }
-            for e in sim.entries
-        },
+        "blocks": plan.block_metadata(),
         "versions": package_versions(),
     }
+    if k0:
+        meta["start_tick"] = k0
+    versions = engine.pop("versions", {})
+    meta.update(engine)
+    meta["versions"].update(versions)
+    return meta
 
 
 def package_versions() -> dict[str, str]:

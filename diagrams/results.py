@@ -40,7 +40,9 @@ class Results:
     """Logged signals of a run.
 
     Each signal was logged at its block's rate: sample ``j`` is at tick ``j * stride`` of the
-    base tick, so time vectors are exact multiples of the base period.
+    base tick, so time vectors are exact multiples of the base period. A run started from a
+    snapshot at tick ``k0`` (``metadata["start_tick"]``) logged from its first firing at or
+    after ``k0``: sample ``j`` is at tick ``(ceil(k0 / stride) + j) * stride``.
 
     Parameters
     ----------
@@ -106,8 +108,9 @@ class Results:
     def time(self, name: str) -> np.ndarray:
         """Sample times (s) of signal ``name``."""
         leaf = self._leaf(name)
-        n = len(self._signals[leaf])
-        ticks = np.arange(n, dtype=np.int64) * self._strides[leaf]
+        n, stride = len(self._signals[leaf]), self._strides[leaf]
+        first = -(-int(self.metadata.get("start_tick", 0)) // stride)
+        ticks = (first + np.arange(n, dtype=np.int64)) * stride
         return ticks * self.base.numerator / self.base.denominator
 
     def stride(self, name: str) -> int:

@@ -36,8 +36,9 @@ import numpy as np
 
 from blocks.core import StopSimulation
 
+from .context import Context
 from .diagram import Diagram, FlatDiagram
-from .errors import BaseTickWarning, DiagramError, NonFiniteValueError, SimulationError
+from .errors import BaseTickWarning, SimulationError
 from .events import EVENT_TOL, EventStepper
 from .failures import (
     PredicateFailure,
@@ -49,21 +50,11 @@ from .failures import (
     stopped,
 )
 from .firsttick import first_tick
-from .integration import ContinuousStep
 from .logs import CHECK_EVERY, Log, check_log_size, summarize_blocks
+from .plan import Plan
 from .progress import Progress
 from .results import Results
-from .schedule import (
-    Entry,
-    Schedule,
-    Tick,
-    base_tick,
-    build_entries,
-    compile_tick,
-    continuous_feeders,
-    slot_owners,
-    timing_report,
-)
+from .schedule import Entry, Schedule, Tick, compile_tick
 
 __all__ = ["Simulator"]
 
@@ -123,87 +114,94 @@ class Simulator:
         if integrator not in ("rk4", "solve_ivp"):
             raise ValueError(f"integrator must be 'rk4' or 'solve_ivp', got {integrator!r}")
         self.diagram = diagram
-        self.flat: FlatDiagram = diagram.flatten()
+        #: the compiled schedule (`diagrams.plan.Plan`): immutable, shared by every run
+        self.plan = Plan(diagram, dt)
         self.integrator, self.method, self.rtol, self.atol = integrator, method, rtol, atol
         self.progress, self.max_log_bytes = progress, max_log_bytes
-        self.base = base_tick(self.flat, dt, diagram.name)
-        self._build(log)
-        report = timing_report(self.flat, dt, self.base, self.hyper)
+        self.log_slots = self.plan.log_slots(log)
+        report = self.plan.timing_report()
         if report is not None:
             warnings.warn(f"{diagram.name}: {report}", BaseTickWarning, stacklevel=2)
-        self.k = 0  # states are created by `reset`, which every `run` calls first
+        #: the state of the last run (`diagrams.context.Context`); `reset` makes a fresh one
+        self.context: Context | None = None
+        #: the results of the last run (None before the first)
+        self.results: Results | None = None
 
-    # -- setup ------------------------------------------------------------------------------
-    def _build(self, log: str | list[str] | None) -> None:
-        self.names = self.flat.order
-        self.entries, self._slot_names, self._shapes = build_entries(self.flat, self.base)
-        self._owner = slot_owners(self.entries)
-        self.schedule = Schedule(self.entries)
-        self.hyper = self.schedule.hyper
-        self._cont_all = [e for e in self.entries if e.block.is_continuous]
-        # the blocks whose outputs another block reads: those arrays are made read-only
-        self._read = {self._owner[i].bi for e in self.entries for i in e.idx}
-        self._aliases = {a: str(lp) for a, lp in self.flat.aliases.items()}
-        if log == "all":
-            wanted = set(self._slot_names)
-        elif log is None:
-            wanted = set()
-        else:
-            if isinstance(log, str):
-                raise DiagramError(f"log must be 'all', None or a list of names, got {log!r}")
-            unknown = sorted(n for n in log if self._aliases.get(n, n) not in self._slot_names)
-            if unknown:
-                raise DiagramError(f"cannot log unknown output(s): {unknown}")
-            wanted = {self._aliases.get(n, n) for n in log}
-        self._log_slots = [i for i, n in enumerate(self._slot_names) if n in wanted]
+    # -- the plan, by its old names ---------------------------------------------------------
+    @property
+    def flat(self) -> FlatDiagram:
+        """The flattened diagram."""
+        return self.plan.flat
+
+    @property
+    def base(self) -> Fraction:
+        """The base tick, s."""
+        return self.plan.base
+
+    @property
+    def entries(self) -> tuple[Entry, ...]:
+        """The leaf blocks in evaluation order."""
+        return self.plan.entries
+
+    @property
+    def schedule(self) -> Schedule:
+        """The rate groups and tick patterns."""
+        return self.plan.schedule
+
+    @property
+    def hyper(self) -> int:
+        """The hyperperiod, ticks."""
+        return self.plan.hyper
+
+    @property
+    def names(self) -> list[str]:
+        """The leaf blocks' names in evaluation order."""
+        return self.plan.flat.order
 
     def port_label(self, slot: int) -> str:
-        """The name of an output slot for messages: ``"pca.p_star (= pca.add.y)"`` when a
-        sub-diagram exposes it, else ``"block.port"``."""
-        return self.flat.output_name(self._slot_names[slot])
+        """The name of an output slot for messages (`Plan.port_label`)."""
+        return self.plan.port_label(slot)
 
     def exposed_as(self, slot: int) -> str:
-        """``" (exposed as 'pca.p_star')"`` for an output a sub-diagram exposes, else ``""``."""
-        leaf = self._slot_names[slot]
-        names = sorted((a for a, lp in self._aliases.items() if lp == leaf), key=len)
-        return f" (exposed as {names[0]!r})" if names else ""
+        """The exposed name of an output slot for messages (`Plan.exposed_as`)."""
+        return self.plan.exposed_as(slot)
 
     # -- state ------------------------------------------------------------------------------
-    def reset(self) -> None:
-        """Put every state back to its initial value (as a fresh simulator would)."""
-        self.k = 0
-        self.states: list[Any] = []
-        xs = []
-        self._cslices: dict[int, slice] = {}
-        n = 0
-        for e in self.entries:
-            x0 = e.block.initial_state()
-            if e.block.is_continuous and x0 is not None:
-                x0 = np.asarray(x0, dtype=float).ravel()
-                self._cslices[e.bi] = slice(n, n + x0.size)
-                n += x0.size
-                xs.append(x0)
-            self.states.append(x0)
-        self.X = np.concatenate(xs) if xs else np.zeros(0)
-        for bi, sl in self._cslices.items():
-            self.states[bi] = self.X[sl]
-        self.vals: list[Any] = [np.zeros(s) for s in self._shapes]
-        self._cder = [e for e in self.entries if e.bi in self._cslices]
-        self._cstate_names = {e.name for e in self._cder}
-        self.continuous = ContinuousStep(
-            self.vals, self.states, self._cslices, self._cder, self._stage_blocks(),
-            float(self.base), self.integrator,
-            {"method": self.method, "rtol": self.rtol, "atol": self.atol},
-        )
-        self._stop_request: StopSimulation | None = None
-        self._events = EventStepper(self, self.event_tol) \
-            if any(e.block.has_events for e in self._cont_all) else None
+    @property
+    def k(self) -> int:
+        """Ticks completed by the last run (0 before any)."""
+        return 0 if self.context is None else self.context.k
 
-    def _stage_blocks(self) -> list[Entry]:
-        """Continuous blocks whose outputs a continuous state's derivative needs (directly or
-        through other continuous blocks): the only outputs recomputed at integration stages."""
-        needed = continuous_feeders(self._cder, self._owner)
-        return [e for e in self._cont_all if e.bi in needed and e.out is not None]
+    @property
+    def vals(self) -> list[Any]:
+        """The last run's output slot values (`Context.vals`)."""
+        return self._context().vals
+
+    @property
+    def states(self) -> list[Any]:
+        """The last run's block states (`Context.states`)."""
+        return self._context().states
+
+    @property
+    def X(self) -> np.ndarray:  # noqa: N802 (the continuous state vector's name)
+        """The last run's continuous state vector (`Context.X`)."""
+        return self._context().X
+
+    def _context(self) -> Context:
+        if self.context is None:
+            self.reset()
+        assert self.context is not None
+        return self.context
+
+    def reset(self) -> Context:
+        """Put every state back to its initial value (as a fresh simulator would): a new
+        `Context`, returned."""
+        ctx = Context(self.plan, self.integrator,
+                      {"method": self.method, "rtol": self.rtol, "atol": self.atol})
+        if any(e.block.has_events for e in self.plan.continuous):
+            ctx.events = EventStepper(self.plan, ctx, self.event_tol)
+        self.context = ctx
+        return ctx
 
     # -- running ----------------------------------------------------------------------------
     def run(self, t_end: float, until: Probe | None = None,
@@ -231,57 +229,58 @@ class Simulator:
         k_end = self._last_tick(t_end)
         stop = self._probe("until", until)
         prog = self._probe("progress_of", progress_of)
-        check_log_size(self, k_end, t_end)
+        plan = self.plan
+        check_log_size(plan, self.log_slots, k_end, t_end, self.max_log_bytes)
+        engine = {"integrator": self.integrator,
+                  "options": {"method": self.method, "rtol": self.rtol, "atol": self.atol}}
         with recorded_warnings(sys._getframe(1)):
-            self.reset()
-            r = RunState(Log(self, k_end), k_end,
-                         Progress(float(k_end * self.base), self.progress), stop, prog)
+            ctx = self.reset()
+            ctx.log = Log(plan, self.log_slots, k_end, engine=engine)
+            r = RunState(ctx, k_end, Progress(float(k_end * plan.base), self.progress), stop,
+                         prog)
             try:
                 res = self._execute(r)
             finally:
                 r.bar.close()
-                self.k = r.k
-            summarize_blocks(self.entries, res)
+            summarize_blocks(plan.entries, res)
+        self.results = res
         return res
 
     def _last_tick(self, t_end: Any) -> int:
         if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end >= 0):
             raise ValueError(f"t_end must be a finite time >= 0, got {t_end!r}")
-        return int(Fraction(t_end).limit_denominator(10**12) / self.base)
+        return int(Fraction(t_end).limit_denominator(10**12) / self.plan.base)
 
     def _probe(self, what: str, probe: Probe | None) -> tuple[int, str, Callable] | None:
         if probe is None:
             return None
         name, fn = probe
-        leaf = self._aliases.get(name, name)
-        if leaf not in self._slot_names:
-            raise DiagramError(f"{what}: no output {name!r}; outputs: {self._slot_names}"
-                               + (f"; exposed: {sorted(self._aliases)}" if self._aliases else ""))
-        return self._slot_names.index(leaf), name, fn
+        return self.plan.slot(name, what), name, fn
 
     def _execute(self, r: RunState) -> Results:
         """Tick 0, the loop, the last checks; on any exit every block is finalized."""
         err: BaseException | None = None
+        ctx = r.ctx
         try:
             try:
                 try:
-                    first_tick(self, r)
+                    first_tick(self.plan, r)
                     self._loop(r)
                 except StopSimulation as stop:  # a normal end: everything logged is kept
                     stopped(r, stop)
                 r.log.check_finite()
             except BaseException as exc:
-                err = failure(self, r, exc)
+                err = failure(self.plan, r, exc)
                 if err is exc:
                     raise
                 raise err from exc
         finally:
-            failed = finalize_all(self.entries, self.states)
+            failed = finalize_all(list(self.plan.entries), ctx.states)
             if failed and err is not None:
                 err.add_note(f"also failed in finalize(): {listed(failed)}")
         res = r.results(r.reason)
-        if self._events is not None:
-            res.metadata["events"] = self._events.log
+        if ctx.events is not None:
+            res.metadata["events"] = ctx.events.log
         if failed:
             raise SimulationError(f"finalize() failed: {listed(failed)}", failed[0][0].name,
                                   r.t, {}, res) from failed[0][1]
@@ -289,14 +288,17 @@ class Simulator:
 
     def _loop(self, r: RunState) -> None:
         """Ticks 1..k_end: stop test, integration, periodic log check, the next tick."""
-        vals, states, counts, log = self.vals, self.states, r.log.counts, r.log
+        ctx = r.ctx
+        vals, states, counts, log = ctx.vals, ctx.states, r.log.counts, r.log
         sched = self._tick_table(r.log)
-        hyper, k_end, stop, prog = self.hyper, r.k_end, r.stop, r.prog
+        hyper, k_end, stop, prog = self.plan.hyper, r.k_end, r.stop, r.prog
         stop_slot, _, pred = stop if stop is not None else (0, "", None)
-        num, den = self.base.numerator, self.base.denominator
-        events = self._events
-        step = self.continuous.step if self._cder and events is None else None
-        h = float(self.base)
+        base = self.plan.base
+        num, den = base.numerator, base.denominator
+        events = ctx.events
+        step = ctx.continuous.step if ctx.derivs and events is None else None
+        advance = ctx.advance
+        h = float(base)
         k, t, tick = 1, 0.0, None
         try:
             while True:
@@ -308,13 +310,13 @@ class Simulator:
                     if hit:
                         r.reason = f"until {stop[1]}"
                         break
-                if self._stop_request is not None:  # a block stopped the run at this tick
-                    stopped(r, self._stop_request)
+                if ctx.stop_request is not None:  # a block stopped the run at this tick
+                    stopped(r, ctx.stop_request)
                     break
                 if k > k_end:
                     break
                 if step is not None:
-                    self._advance(step(t, self.X), t)
+                    advance(step(t, ctx.X), t)
                 elif events is not None:
                     events.integrate(t, h)
                 if not k % CHECK_EVERY:
@@ -344,45 +346,21 @@ class Simulator:
     def _tick_table(self, log: Log) -> list[Tick] | None:
         """One compiled tick function per distinct pattern, one reference per phase."""
         self._by_key: dict[tuple[int, ...], Tick] = {}
-        if self.schedule.phase is None:
+        schedule = self.plan.schedule
+        if schedule.phase is None:
             return None
-        planned = [self._compile(p, log, i) for i, p in enumerate(self.schedule.patterns)]
-        return [planned[i] for i in self.schedule.phase]
+        planned = [self._compile(p, log, i) for i, p in enumerate(schedule.patterns)]
+        return [planned[i] for i in schedule.phase]
 
     def _compile(self, pattern: Any, log: Log, i: int) -> Tick:
-        label = f"{self.diagram.name}, pattern {i}, {len(pattern[0]) + len(pattern[1])} calls"
-        return compile_tick(pattern, log.refs, self._read, label)
+        label = f"{self.plan.name}, pattern {i}, {len(pattern[0]) + len(pattern[1])} calls"
+        return compile_tick(pattern, log.refs, set(self.plan.read), label)
 
     def _plan_at(self, k: int, log: Log) -> Tick:
         """Hyperperiods too long to tabulate: compile each pattern on first use."""
-        key = self.schedule.due(k)
+        key = self.plan.tick_pattern(k)
         tick = self._by_key.get(key)
         if tick is None:
-            tick = self._by_key[key] = self._compile(self.schedule.pattern(key), log,
+            tick = self._by_key[key] = self._compile(self.plan.schedule.pattern(key), log,
                                                      len(self._by_key))
         return tick
-
-    def _eval_cont(self, t: float, X: np.ndarray, out: np.ndarray) -> None:
-        """Continuous outputs and state derivatives at (t, X), discrete outputs held."""
-        self.continuous.evaluate(t, X, out)
-
-    def _advance(self, X: np.ndarray, t: float) -> None:
-        """Take the new continuous state as a *new* array: a state (or an output that is a view
-        of it) handed to a block or logged earlier is never changed afterwards."""
-        self.X = X
-        states = self.states
-        for bi, sl in self._cslices.items():
-            states[bi] = X[sl]
-        if not math.isfinite(X.dot(X)):
-            self._nonfinite(t)
-
-    def _nonfinite(self, t: float) -> None:
-        """Raise for a NaN/inf continuous state (a finite but huge X only overflows X.X); a
-        logged non-finite input is the real culprit, so the logs are checked first."""
-        X = self.X
-        bad = [e.name for e in self._cder if not np.isfinite(X[self._cslices[e.bi]]).all()]
-        if bad:
-            raise NonFiniteValueError(
-                f"non-finite continuous state of block(s) {bad} after t={t:.6g} s",
-                bad[0], t + float(self.base), {}, None,
-            )

@@ -30,7 +30,7 @@ from blocks.symbolic import (
 )
 
 from ..errors import DiagramError
-from ..schedule import continuous_feeders, slot_owners
+from ..plan import Plan
 from .inputs import TunableParameter, resolve_tunable, stream_layout
 
 __all__ = ["Layout", "TunableParameter", "hyperperiod_function", "resolve_tunable",
@@ -46,9 +46,10 @@ class Layout:
 
     Parameters
     ----------
-    sim : diagrams.Simulator
-        The interpreted simulator of the diagram: its entries (evaluation order, input slots,
-        strides), base tick and hyperperiod are the schedule compiled here.
+    plan : diagrams.plan.Plan
+        The diagram's plan: its entries (evaluation order, input slots, strides), base tick,
+        hyperperiod and tick patterns are the schedule compiled here, the interpreted
+        simulator's own.
     tick0 : callable, optional
         ``tick0() -> list of every output slot's value at tick 0``, from an interpreted tick 0;
         asked only when a block's initial state derives from its first inputs
@@ -70,11 +71,12 @@ class Layout:
         Size of ``W`` per hyperperiod (0 when no block has a stream).
     """
 
-    def __init__(self, sim: Any, tick0: Callable[[], list[np.ndarray]] | None = None,
+    def __init__(self, plan: Plan, tick0: Callable[[], list[np.ndarray]] | None = None,
                  tunable: Sequence[str] = ()) -> None:
-        self.entries = sim.entries
-        self.base = sim.base
-        self.hyper = int(sim.hyper)
+        self.plan = plan
+        self.entries = plan.entries
+        self.base = plan.base
+        self.hyper = int(plan.hyper)
         self.tunable = resolve_tunable(self.entries, tunable)
         self.n_tunable = sum(t.size for t in self.tunable)
         self._blocks = {e.name: e.block for e in self.entries}
@@ -111,7 +113,7 @@ class Layout:
                     n += self.sizes[e.o0 + j]
         self.size = n
         self.s0 = self.state_vector(x0s)
-        self.stage = _stage_entries(self.entries, self.cont)
+        self.stage = plan.stage_entries(set(self.cont))
 
     def initial_states(self, tick0: Callable[[], list[np.ndarray]] | None
                        ) -> dict[int, np.ndarray | None]:
@@ -149,6 +151,10 @@ class Layout:
             S[a:a + n] = x0
         return S
 
+    def block(self, name: str) -> Block:
+        """The leaf block of that full name."""
+        return self._blocks[name]
+
     def tunable_values(self) -> np.ndarray:
         """The parameter vector ``P`` from the tunable attributes' current values."""
         if not self.tunable:
@@ -185,13 +191,6 @@ def _block_functions(e: Any, u0: list[np.ndarray] | None, tunable: list[str], st
                     "is declared feedthrough=False; declare Output(..., feedthrough=True)"
                 )
     return fns
-
-
-def _stage_entries(entries: list[Any], cont: dict[int, tuple[int, int]]) -> list[Any]:
-    """Continuous blocks whose outputs a continuous state's derivative needs (directly or
-    through other continuous blocks), in evaluation order: recomputed at each RK4 stage."""
-    needed = continuous_feeders([e for e in entries if e.bi in cont], slot_owners(entries))
-    return [e for e in entries if e.bi in needed and e.no]
 
 
 class _Tick:
@@ -251,7 +250,7 @@ class _Tick:
         for e in due:
             if not e.block.is_continuous and e.upd is not None and e.bi in lay.disc:
                 new[e.bi] = self._call(e, "update", t, self.x[e.bi])[0]
-        logged = [self.vals[s] for s in log if _owner(lay, s) in due]
+        logged = [self.vals[s] for s in log if lay.plan.owner[s] in due]
         flag = ca.MX(0.0) if stop is None else stop(self.vals)
         X = {bi: self.x[bi] for bi in lay.cont}
         if X:
@@ -272,13 +271,6 @@ class _Tick:
         K3 = self.stage(t + h, {b: X[b] + h * K2[b] for b in X})
         return {b: X[b] + (w[0] * K0[b] + w[1] * K1[b] + w[2] * K2[b] + w[3] * K3[b])
                 for b in X}
-
-
-def _owner(lay: Layout, slot: int) -> Any:
-    for e in lay.entries:
-        if e.o0 <= slot < e.o0 + e.no:
-            return e
-    raise KeyError(slot)
 
 
 def symbolic_predicate(block_name: str, pred: Callable[[np.ndarray], Any], n: int
@@ -322,8 +314,8 @@ def hyperperiod_function(lay: Layout, log: list[int], stop_slot: int | None,
              for bi, (a, m, _) in lay.streams.items() if lay.entries[bi].stride in key]
         res = patterns[key].call([cur, P, ca.vertcat(*w) if w else ca.MX(0, 1)])
         cur, flags = res[0], flags + [res[1]]
-        due_logged = [s for s in log if _owner(lay, s).stride in key
-                      or _owner(lay, s).block.is_continuous]
+        due_logged = [s for s in log if lay.plan.owner[s].stride in key
+                      or lay.plan.owner[s].block.is_continuous]
         for s, v in zip(due_logged, res[2:], strict=True):
             cols[s].append(v)
     outs = [cur, ca.horzcat(*flags)] + [ca.densify(ca.horzcat(*cols[s])) for s in log]
@@ -332,8 +324,9 @@ def hyperperiod_function(lay: Layout, log: list[int], stop_slot: int | None,
 
 
 def tick_pattern(lay: Layout, k: int) -> tuple[int, ...]:
-    """The strides of the blocks due at tick ``k`` (what makes tick patterns differ)."""
-    return tuple(s for s in sorted({e.stride for e in lay.entries}) if k % s == 0)
+    """The strides of the blocks due at tick ``k`` (what makes tick patterns differ): the
+    plan's (`diagrams.plan.Plan.tick_pattern`)."""
+    return lay.plan.tick_pattern(k)
 
 
 def tick_function(lay: Layout, k: int, log: list[int],

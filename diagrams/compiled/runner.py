@@ -1,11 +1,12 @@
 """The compiled mode: a diagram's hyperperiod fused into C, run many hyperperiods per call.
 
 `CompiledSimulator` has the interpreted `diagrams.Simulator`'s semantics (the schedule, the
-evaluation order and the tick counting are the interpreted simulator's own, see
-`diagrams.compiled.fuse`) and returns the same `Results`. What differs is how a run is
-executed: the hyperperiod function is repeated ``N`` times by CasADi's ``mapaccum``, the
-result is generated as C, compiled once and cached on disk (`blocks.compiled.jit_compile`),
-and each Python call runs ``N`` hyperperiods, writing the logs into preallocated arrays. An
+evaluation order and the tick counting are the diagram's `diagrams.plan.Plan`, the one the
+interpreted simulator runs, see `diagrams.compiled.fuse`) and returns the same `Results`.
+What differs is how a run is executed: the hyperperiod function is repeated ``N`` times by
+CasADi's ``mapaccum``, the result is generated as C, compiled once and cached on disk
+(`blocks.compiled.jit_compile`), and each Python call runs ``N`` hyperperiods, writing the
+logs into preallocated arrays. An
 ``until`` condition is checked on each chunk and the run is cut at the first tick where it
 holds, exactly as the interpreted run stops.
 """
@@ -27,8 +28,9 @@ from blocks.core import Block
 from blocks.symbolic import has_stream
 
 from ..diagram import Diagram
-from ..errors import DiagramError, NonFiniteValueError
-from ..logs import package_versions, summarize_blocks
+from ..errors import BaseTickWarning, DiagramError, NonFiniteValueError
+from ..logs import run_metadata, summarize_blocks
+from ..plan import Plan
 from ..progress import Progress
 from ..results import Results
 from ..simulator import Simulator
@@ -76,32 +78,35 @@ class CompiledSimulator:
     layout : diagrams.compiled.fuse.Layout
         The fused vector's layout; ``layout.tunable`` lists the tunable parameters (name,
         block, attribute, shape, offset and size in the parameter vector).
+    plan : diagrams.plan.Plan
+        The diagram's plan (the interpreted simulator's schedule).
+    results : Results or None
+        The results of the last run (None before the first).
     """
 
     def __init__(self, diagram: Diagram, dt: Any = None, log: str | list[str] | None = "all",
                  progress: bool | None = None, chunk_ticks: int = 4096,
                  tunable: Sequence[str] = ()) -> None:
         self.diagram = diagram
-        self._sim = Simulator(diagram, dt=dt, log=log, progress=False)
-        self.base: Fraction = self._sim.base
+        self.plan = Plan(diagram, dt)
+        report = self.plan.timing_report()
+        if report is not None:
+            warnings.warn(f"{diagram.name}: {report}", BaseTickWarning, stacklevel=2)
+        self.base: Fraction = self.plan.base
         self.progress = progress
+        self.results: Results | None = None
         self._first: Simulator | None = None
         self._dt = dt
         self._tick0_memo: dict[bytes, list[np.ndarray]] = {}
-        self._tunable = resolve_tunable(self._sim.entries, tunable)  # checked before tracing
+        self._tunable = resolve_tunable(self.plan.entries, tunable)  # checked before tracing
+        self.log_slots = list(self.plan.log_slots(log))
         t0 = _time.perf_counter()
-        self.layout = Layout(self._sim, self._tick0, tunable)
+        self.layout = Layout(self.plan, self._tick0, tunable)
         self.build_s: dict[str, float] = {"trace": _time.perf_counter() - t0}
-        self._names = {e.o0 + j: f"{e.name}.{p.name}" for e in self._sim.entries
-                       for j, p in enumerate(e.block.outputs)}
-        self._owner = {e.o0 + j: e for e in self._sim.entries for j in range(e.no)}
-        self._aliases = dict(self._sim._aliases)  # exposed sub-diagram names -> leaf ports
-        wanted = (set(self._names.values()) if log == "all" else set() if log is None
-                  else {self._aliases.get(n, n) for n in log})
-        self._log = [s for s in sorted(self._names) if self._names[s] in wanted]
         # outputs whose non-finite value is a block's failure (Block.symbolic_failure):
         # computed and checked at every firing even when not logged
-        self._checked = [s for s, e in sorted(self._owner.items()) if e.block.symbolic_failure]
+        self._checked = [s for s, e in sorted(self.plan.owner.items())
+                         if e.block.symbolic_failure]
         self._n_hyper = max(1, int(chunk_ticks) // self.layout.hyper)
         self._chunks: dict[str, _Chunk] = {}  # by the chunk function's serialisation
         self._memo: dict[Any, _Chunk] = {}  # by (until port, predicate object, progress)
@@ -112,11 +117,12 @@ class CompiledSimulator:
 
         Memoised by what it can depend on between runs: the tunable values, the other
         blocks' initial states (e.g. a plant's q0) and the streams' first values."""
-        blocks = {e.name: e.block for e in self._sim.entries}
+        entries = self.plan.entries
+        blocks = {e.name: e.block for e in entries}
         parts = [getattr(blocks[t.block], t.attr) for t in self._tunable]
-        parts += [e.block.symbolic_state() for e in self._sim.entries
+        parts += [e.block.symbolic_state() for e in entries
                   if type(e.block).symbolic_state_at is Block.symbolic_state_at]
-        parts += [e.block.symbolic_stream(1) for e in self._sim.entries  # e.g. a noise seed
+        parts += [e.block.symbolic_stream(1) for e in entries  # e.g. a noise seed
                   if has_stream(e.block)]
         key = b"".join(np.asarray(v, float).tobytes() for v in parts if v is not None)
         if key not in self._tick0_memo:
@@ -140,13 +146,6 @@ class CompiledSimulator:
         P = self.layout.tunable_values()
         return self.layout.state_vector(self.layout.initial_states(self._tick0)), P
 
-    def _slot(self, name: str, what: str) -> int:
-        name = self._aliases.get(name, name)
-        for s, n in self._names.items():
-            if n == name:
-                return s
-        raise DiagramError(f"{what}: no output {name!r}; outputs: {list(self._names.values())}")
-
     def prepare(self, until: tuple[str, Callable[[np.ndarray], Any]] | None = None,
                 progress_slot: int | None = None) -> _Chunk:
         """Trace, generate and compile the chunk function for this ``until`` (memoised)."""
@@ -156,11 +155,11 @@ class CompiledSimulator:
         t0 = _time.perf_counter()
         stop_slot = stop_fn = stop_py = None
         if until is not None:
-            stop_slot = self._slot(until[0], "until")
+            stop_slot = self.plan.slot(until[0], "until")
             n = self.layout.sizes[stop_slot]
             stop_fn = symbolic_predicate(until[0], until[1], n)
             stop_py = until[1] if stop_fn is None else None
-        log = list(self._log)
+        log = list(self.log_slots)
         for extra in (stop_slot if stop_py is not None else None, progress_slot,
                       *self._checked):
             if extra is not None and extra not in log:
@@ -191,11 +190,12 @@ class CompiledSimulator:
             raise ValueError(f"t_end must be a finite time >= 0, got {t_end!r}")
         prog = None
         if progress_of is not None:
-            prog = (self._slot(progress_of[0], "progress_of"), progress_of[1])
+            prog = (self.plan.slot(progress_of[0], "progress_of"), progress_of[1])
         chunk = self.prepare(until, None if prog is None else prog[0])
         k_end = int(Fraction(t_end).limit_denominator(10**12) / self.base)
-        return _Run(self, chunk, k_end, prog).execute("t_end" if until is None
-                                                      else f"until {until[0]}")
+        self.results = _Run(self, chunk, k_end, prog).execute(
+            "t_end" if until is None else f"until {until[0]}")
+        return self.results
 
 
 def _chunk_function(hyper: ca.Function, lay: Layout, n_hyper: int) -> ca.Function:
@@ -224,9 +224,9 @@ class _Run:
     def __init__(self, sim: CompiledSimulator, chunk: _Chunk, k_end: int,
                  prog: tuple[int, Callable[[np.ndarray], float]] | None) -> None:
         self.sim, self.chunk, self.k_end, self.prog = sim, chunk, k_end, prog
-        self.shapes = {s: sim._owner[s].block.port_shape(sim._owner[s].block.outputs[
-            s - sim._owner[s].o0]) for s in chunk.log}
-        self.strides = {s: sim._owner[s].stride for s in chunk.log}
+        self.plan = plan = sim.plan
+        self.shapes = {s: plan.shapes[s] for s in chunk.log}
+        self.strides = {s: plan.owner[s].stride for s in chunk.log}
         # only the samples written are ever read (results and errors cut to them): no fill
         self.bufs = {s: np.empty((k_end // self.strides[s] + 1,) + self.shapes[s])
                      for s in chunk.log}
@@ -266,7 +266,7 @@ class _Run:
         finally:
             bar.close()
         res = self._results(last + 1, _time.perf_counter() - start, reason)
-        summarize_blocks(sim._sim.entries, res)
+        summarize_blocks(self.plan.entries, res)
         return res
 
     def _streams(self) -> np.ndarray | None:
@@ -320,11 +320,11 @@ class _Run:
                     first_bad = (k_bad, s)
         if first_bad is not None:
             k_bad, s = first_bad
-            name = self.sim._owner[s].name
+            name = self.plan.owner[s].name
             t_bad = k_bad * float(self.sim.base)
-            why = self.sim._owner[s].block.symbolic_failure
+            why = self.plan.owner[s].block.symbolic_failure
             err = NonFiniteValueError(
-                f"non-finite value in output {self.sim._names[s]!r} of block {name!r} at "
+                f"non-finite value in output {self.plan.slot_names[s]!r} of block {name!r} at "
                 f"t={t_bad:.6g} s (compiled mode)" + (f": {why}" if why else ""),
                 name, t_bad, {}, None)
             err.k = last + 1
@@ -352,26 +352,16 @@ class _Run:
         bar.update(last * h, frac(self.bufs[s][last // st]))
 
     def _results(self, k: int, wall: float, reason: str) -> Results:
-        sim = self.sim
-        base = sim.base
+        sim, plan = self.sim, self.plan
         signals, strides = {}, {}
-        for s in sim._log:
+        for s in sim.log_slots:
             st = self.strides[s]
             n = (k - 1) // st + 1 if k > 0 else 0
-            signals[sim._names[s]] = self.bufs[s][:n]
-            strides[sim._names[s]] = st
-        meta = {
-            "diagram": sim.diagram.name, "base_tick": str(base), "ticks": k,
-            "t_final": (k - 1) * base.numerator / base.denominator, "stop_reason": reason,
-            "integrator": "rk4", "integrator_step": float(base), "integrator_options": {},
-            "mode": "compiled", "chunk_ticks": self.ticks_per_call, "wall_s": wall,
-            "build_s": dict(sim.build_s),
-            "tunable": {t.name: np.asarray(getattr(sim.layout._blocks[t.block], t.attr),
-                                           float).tolist() for t in sim.layout.tunable},
-            "blocks": {e.name: {"type": type(e.block).__name__,
-                                "period": None if e.block.period is None else str(e.block.period),
-                                "parameters": e.block.parameters()}
-                       for e in sim._sim.entries},
-            "versions": {**package_versions(), "casadi_codegen": ca.__version__},
-        }
-        return Results(signals, strides, base, meta, aliases=sim._aliases)
+            signals[plan.slot_names[s]] = self.bufs[s][:n]
+            strides[plan.slot_names[s]] = st
+        tunable = {t.name: np.asarray(getattr(sim.layout.block(t.block), t.attr), float).tolist()
+                   for t in sim.layout.tunable}
+        meta = run_metadata(plan, k, wall, reason, mode="compiled",
+                            chunk_ticks=self.ticks_per_call, build_s=dict(sim.build_s),
+                            tunable=tunable, versions={"casadi_codegen": ca.__version__})
+        return Results(signals, strides, plan.base, meta, aliases=dict(plan.aliases))

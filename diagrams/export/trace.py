@@ -2,7 +2,7 @@
 
 `trace_export` wraps the diagram: every exposed input is fed by a `HeldInput` block (a
 discrete block at the base tick whose output is its state, the value the FMU's input last
-wrote there), and the interpreted simulator's schedule of the whole is fused by
+wrote there), and the schedule of the whole (its `diagrams.plan.Plan`) is fused by
 `diagrams.compiled.fuse` exactly as the compiled mode fuses it. Each distinct tick pattern
 becomes one function ``tick_p(S) -> (S', y)`` of the fused vector ``S = [k, X, Xd, V]``,
 where ``y`` are the exposed outputs' values at that tick; the C wrapper
@@ -25,6 +25,7 @@ from fmus.errors import FMUExportError
 
 from ..compiled.fuse import Layout, tick_function, tick_pattern
 from ..diagram import Diagram
+from ..plan import Plan
 from ..schedule import base_tick
 from ..simulator import Simulator
 
@@ -155,22 +156,17 @@ def trace_export(diagram: Diagram, step: Any, dt: Any = None,
     base = base_of(diagram, dt, default=step)
     n_step = _step_ticks(step, base, where)
     wrap = _wrapped(diagram, ins, starts, base)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the base-tick report: the FMU keeps the schedule
-        sim = Simulator(wrap, dt=base, log=None, progress=False)
+    plan = Plan(wrap, dt=base)  # its base-tick report is not issued: the FMU keeps the schedule
     inner = _inner_name(diagram)
-    lay = Layout(sim, lambda: _tick0(wrap, base), [f"{inner}.{n}" for n in tunable])
+    lay = Layout(plan, lambda: _tick0(wrap, base), [f"{inner}.{n}" for n in tunable])
     if lay.streams:
         names = [lay.entries[bi].name for bi in lay.streams]
         raise FMUExportError(f"{where}: block(s) {names} draw per-firing values (a stream, "
                              "e.g. sensor noise), which an exported FMU has no source for")
-    slots = {f"{e.name}.{p.name}": e.o0 + j for e in sim.entries
-             for j, p in enumerate(e.block.outputs)}
-    aliases = dict(sim._aliases)
-    out_slots = [slots[aliases.get(f"{inner}.{n}", f"{inner}.{n}")] for n in outs]
+    out_slots = [plan.slot(f"{inner}.{n}", where) for n in outs]
     offsets = []
     for name in ins:
-        bi = next(e.bi for e in sim.entries if e.name == f"input_{name}")
+        bi = next(e.bi for e in plan.entries if e.name == f"input_{name}")
         a, n = lay.disc[bi]
         offsets += list(range(a, a + n))
     functions, pattern_of, seen = [], [], {}

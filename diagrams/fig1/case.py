@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from diagrams.protocol import SimulatorProtocol
 from diagrams.results import jsonable
 from diagrams.simulator import Simulator
 
@@ -136,7 +137,7 @@ def run_case(build: Callable[..., Any], params: Any = None, plant: Any = "native
 
         if integrator != "rk4":
             raise ValueError(f"the compiled mode integrates with rk4, not {integrator!r}")
-        sim: Any = CompiledSimulator(model.diagram, progress=progress)
+        sim: SimulatorProtocol = CompiledSimulator(model.diagram, progress=progress)
     else:
         sim = Simulator(model.diagram, integrator=integrator, progress=progress)
     lam_end = model.lam_end

@@ -31,6 +31,7 @@ from diagrams.errors import NonFiniteValueError
 from diagrams.fig1 import Fig1Model, build_fig1
 from diagrams.fig1.analysis import SIGNALS
 from diagrams.fig1.case import CaseStudy
+from diagrams.protocol import SimulatorProtocol
 from diagrams.simulator import Simulator
 
 from .params import Section7Params, section7_models
@@ -110,8 +111,9 @@ class StudySimulator:
 
     def __init__(self, model: Fig1Model, mode: str, tunable: list[str]) -> None:
         self.diagram = model.diagram
-        self.sim: Any = (CompiledSimulator(model.diagram, progress=False, tunable=tunable)
-                         if mode == "compiled" else Simulator(model.diagram, progress=False))
+        self.sim: SimulatorProtocol = (
+            CompiledSimulator(model.diagram, progress=False, tunable=tunable)
+            if mode == "compiled" else Simulator(model.diagram, progress=False))
         self.until = ("lam.lam", _LamReached(model.lam_end))
         self._interpreted: Simulator | None = None
 
