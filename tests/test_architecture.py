@@ -7,6 +7,12 @@ functions) is read with `ast`; a module's room is the longest prefix of its dott
 `ROOMS`. The rules: the framework core (``blocks.core``, the generic library, ``diagrams``
 core) imports no robot, scheme, FMU or case; nothing outside ``diagrams.cases`` imports a
 case, except the ``smcosim`` command line (``diagrams.cli``) that runs them.
+
+Two rules on the code itself: no module reads another module's private attribute (``x._name``
+where ``x`` is not ``self``/``cls`` and ``_name`` is not defined in the reading module), and
+the simulator's modules (``diagrams`` core, ``diagrams.compiled``, ``diagrams.export``) import
+each other without a cycle (``TYPE_CHECKING`` imports count: a helper that needs the
+simulator's type takes the `diagrams.plan.Plan` or `diagrams.context.Context` instead).
 """
 
 from __future__ import annotations
@@ -104,6 +110,148 @@ def test_a_case_does_not_import_another_case():
             assert others == [], mod
 
 
+# ------------------------------------------------------------------ private reads, cycles
+#: Underscore names that are public API: the named tuple's methods, CPython's frame access.
+PUBLIC_UNDERSCORE = {"_replace", "_asdict", "_fields", "_make", "_getframe"}
+
+#: (module, expression) private reads allowed, each with its reason.
+PRIVATE_READS_ALLOWED = {
+    # the switching laws call the constraint set's and the bound's compiled functions directly,
+    # to share one CasADi function between the numeric and the symbolic path (issue 20, "each
+    # equation once", rewrites these)
+    ("blocks.scheme.rrs", "self.cset._eval"), ("blocks.scheme.pca", "self.cset._eval"),
+    ("blocks.scheme.rrs", "self._bound._f"), ("blocks.scheme.pca", "self._bound._f"),
+    ("blocks.scheme.rrs", "self._nsb._step"),
+}
+
+
+def _defined_names(tree: ast.AST) -> set[str]:
+    """Names a module defines: functions, classes, assigned names and attributes, and the
+    strings it names (``__slots__``, ``getattr(self, "_x")``)."""
+    out: set[str] = set()
+    for n in ast.walk(tree):
+        if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            out.add(n.name)
+        elif isinstance(n, ast.Attribute) and isinstance(n.ctx, (ast.Store, ast.Del)):
+            out.add(n.attr)
+        elif isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store):
+            out.add(n.id)
+        elif isinstance(n, ast.Constant) and isinstance(n.value, str):
+            out.add(n.value)
+    return out
+
+
+def private_reads(path: Path) -> list[str]:
+    """``x._name`` in ``path`` where ``x`` is not ``self``/``cls`` and the module does not
+    define ``_name`` itself (another module's private attribute), or ``x`` is an imported
+    module (a private name of another module, whatever this one defines)."""
+    tree = ast.parse(path.read_text(), str(path))
+    mine = _defined_names(tree)
+    modules = {a.asname or a.name for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)
+               for a in n.names if (n.module or "").split(".")[0] in PACKAGES or n.level}
+    modules |= {(a.asname or a.name).split(".")[0] for n in ast.walk(tree)
+                if isinstance(n, ast.Import) for a in n.names}
+    bad = []
+    for n in ast.walk(tree):
+        if not (isinstance(n, ast.Attribute) and n.attr.startswith("_")
+                and not n.attr.startswith("__")) or n.attr in PUBLIC_UNDERSCORE:
+            continue
+        v = n.value
+        if isinstance(v, ast.Name) and v.id in ("self", "cls"):
+            continue
+        imported_module = isinstance(v, ast.Name) and v.id in modules and \
+            isinstance(n.ctx, ast.Load) and _is_module(v.id, path)
+        if n.attr in mine and not imported_module:
+            continue
+        bad.append(ast.unparse(n))
+    return bad
+
+
+def _is_module(name: str, path: Path) -> bool:
+    """True when ``name`` is bound to a module in ``path`` (``from pkg import mod as name``
+    or ``import name``)."""
+    tree = ast.parse(path.read_text(), str(path))
+    for n in ast.walk(tree):
+        if isinstance(n, ast.Import) and any((a.asname or a.name) == name for a in n.names):
+            return True
+        if isinstance(n, ast.ImportFrom):
+            for a in n.names:
+                if (a.asname or a.name) == name:
+                    base = (n.module or "").split(".") if not n.level else \
+                        module_name(path).split(".")[:-n.level] + \
+                        ([n.module] if n.module else [])
+                    target = ROOT.joinpath(*base, a.name)
+                    return target.with_suffix(".py").is_file() or target.is_dir()
+    return False
+
+
+def test_the_private_read_check_sees_a_private_read(tmp_path):
+    src = tmp_path / "m.py"
+    src.write_text("def f(sim):\n    return sim._aliases, sim.plan, self_._x\n")
+    assert private_reads(src) == ["sim._aliases", "self_._x"]
+    src.write_text("class A:\n    def f(self, o):\n"
+                   "        o._x = 1\n        return o._x, self._y\n")
+    assert private_reads(src) == []  # the module's own attribute, on another instance
+
+
+def test_no_module_reads_another_modules_private_attribute():
+    bad = []
+    for pkg in PACKAGES:
+        for path in sorted((ROOT / pkg).rglob("*.py")):
+            mod = module_name(path)
+            bad += [(mod, r) for r in private_reads(path)
+                    if (mod, r) not in PRIVATE_READS_ALLOWED]
+    assert bad == []
+
+
+#: The simulator's modules: no import cycle among them.
+SIMULATOR_ROOMS = ("diagrams", "diagrams.compiled", "diagrams.export")
+
+
+def import_cycles(modules: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan), each sorted."""
+    graph = {m: sorted(i for i in imps if i in modules and i != m) for m, imps in modules.items()}
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    cycles = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in graph[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                cycles.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return cycles
+
+
+def test_the_cycle_finder_finds_a_cycle():
+    assert import_cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+
+
+def test_the_simulators_modules_import_each_other_without_a_cycle():
+    mods = {m: imps for m, imps in project_modules().items()
+            if room_of(m) in SIMULATOR_ROOMS and m != "diagrams"}
+    assert "diagrams.plan" in mods and "diagrams.context" in mods
+    assert import_cycles(mods) == []
+
+
 # ----------------------------------------------------------------------------- the picture
 #: The rooms of docs/architecture.md, most specific first (a module is in the first that
 #: prefixes its name). ``blocks`` is the framework core (core, checks, cache, compiled,
@@ -164,6 +312,24 @@ def picture() -> str:
     return "\n".join(lines + ["```"])
 
 
+def simulator_picture() -> str:
+    """The Mermaid graph of the imports among the simulator's modules (the ``diagrams`` core
+    modules, the compiled mode and the FMU export; not the sub-packages they serve), as
+    docs/architecture.md shows it under "The simulator's modules" (``diagrams.errors``, which
+    most import, is left out)."""
+    mods = {m: imps for m, imps in project_modules().items()
+            if m not in ("diagrams.errors", "diagrams.sweep")
+            and (room_of(m) == "diagrams" and m.count(".") == 1)
+            or (room_of(m) in SIMULATOR_ROOMS[1:] and m.count(".") == 2)}
+    short = {m: m.split(".", 1)[1] for m in mods}
+    lines = ["```mermaid", "graph TD"]
+    lines += [f'    {short[m].replace(".", "_")}["{short[m]}"]' for m in sorted(mods)]
+    for m in sorted(mods):
+        for i in sorted(i for i in mods[m] if i in mods and i != m):
+            lines.append(f"    {short[m].replace('.', '_')} --> {short[i].replace('.', '_')}")
+    return "\n".join(lines + ["```"])
+
+
 def test_every_room_imports_only_what_its_paragraph_allows():
     bad = {a: bs - ALLOWED[a] for a, bs in room_edges().items() if bs - ALLOWED[a]}
     assert bad == {}
@@ -172,9 +338,12 @@ def test_every_room_imports_only_what_its_paragraph_allows():
 def test_the_page_shows_the_import_graph_of_the_code():
     text = DOC.read_text(encoding="utf-8")
     assert picture() in text, "docs/architecture.md is stale: python tests/test_architecture.py"
+    assert simulator_picture() in text, "docs/architecture.md's simulator picture is stale"
     for room in ROOMS:
         assert f"### `{room}`" in text, room  # a paragraph per room
 
 
 if __name__ == "__main__":
     print(picture())
+    print()
+    print(simulator_picture())

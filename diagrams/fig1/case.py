@@ -32,7 +32,8 @@ from .figures import write_all
 
 __all__ = ["CaseStudy", "run_case", "run_and_write", "write_and_report", "write_outputs"]
 
-_memo: dict[str, CaseStudy] = {}
+#: The runs of this process, by `memo_key` (every case shares it).
+RUNS: dict[str, CaseStudy] = {}
 
 
 class CaseStudy(Fig1Analysis):
@@ -87,8 +88,8 @@ class CaseStudy(Fig1Analysis):
         return out
 
 
-def _memo_key(params: Any, plant: Any, t_max: float, integrator: str,
-              build: Callable[..., Any]) -> str | None:
+def memo_key(params: Any, plant: Any, t_max: float, integrator: str,
+             build: Callable[..., Any]) -> str | None:
     """A key over everything the run depends on, or None when it cannot be one (a Block)."""
     if isinstance(plant, os.PathLike):
         plant = ["fmu file", str(plant), hashlib.sha256(Path(plant).read_bytes()).hexdigest()]
@@ -127,10 +128,10 @@ def run_case(build: Callable[..., Any], params: Any = None, plant: Any = "native
     """
     if mode not in ("interpreted", "compiled"):
         raise ValueError(f"mode must be 'interpreted' or 'compiled', got {mode!r}")
-    key = (_memo_key(params, plant, t_max, integrator if mode == "interpreted"
+    key = (memo_key(params, plant, t_max, integrator if mode == "interpreted"
                      else f"{integrator} compiled", build) if cache else None)
-    if key is not None and key in _memo:
-        return _memo[key]
+    if key is not None and key in RUNS:
+        return RUNS[key]
     model = build(params, plant=plant)
     if mode == "compiled":
         from diagrams.compiled import CompiledSimulator
@@ -149,7 +150,7 @@ def run_case(build: Callable[..., Any], params: Any = None, plant: Any = "native
     case = CaseStudy(model, res)
     res.summary["case_study"] = case.summary
     if key is not None:
-        _memo[key] = case
+        RUNS[key] = case
     return case
 
 

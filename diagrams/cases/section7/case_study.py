@@ -21,14 +21,14 @@ from .params import Section7Params, build_section7
 __all__ = ["CaseStudy", "run_case_study", "FULFILLED_TOL"]
 
 #: The runs of this process (`diagrams.fig1.case`'s memo, shared by every case).
-_memo = _case._memo
+_memo = _case.RUNS
 
 
 def _memo_key(params: Section7Params | None, plant: Any, t_max: float,
               integrator: str) -> str | None:
     """The memo key of a Section 7 run (None and `Section7Params()` are the same run)."""
     prm = params if params is not None else Section7Params()
-    return _case._memo_key(prm, plant, t_max, integrator, build_section7)
+    return _case.memo_key(prm, plant, t_max, integrator, build_section7)
 
 
 def run_case_study(params: Section7Params | None = None, plant: Any = "native",
