@@ -12,7 +12,9 @@ machine code: CasADi generates their C, the system C compiler builds a shared li
 ``~/.cache/smcosim``, keyed by a hash of the function, the CasADi version, the compiler and its
 flags (`jit_key`), and verified against a checksum sidecar before loading (`blocks.cache`).
 CasADi's own SX virtual machine interprets instructions one by one; the compiled code is about
-ten times faster (forward dynamics of the PUMA-560: 6.3 µs -> 0.6 µs). Set ``SMCOSIM_JIT=0``
+ten times faster (forward dynamics of the PUMA-560: 6.3 µs -> 0.6 µs). ``SMCOSIM_CFLAGS``
+adds compiler flags after `CFLAGS` (e.g. ``"-O1 -ffp-contract=off"``; part of the key, so
+such a build has cache entries of its own: `compiler_flags`). Set ``SMCOSIM_JIT=0``
 to stay with the interpreter; if a function does not compile, a `RuntimeWarning` says so and
 the interpreter is used for that function (the next one is tried again).
 """
@@ -20,6 +22,7 @@ the interpreter is used for that function (the next one is tried again).
 from __future__ import annotations
 
 import os
+import shlex
 import shutil
 import subprocess
 import tempfile
@@ -32,7 +35,8 @@ import numpy as np
 
 from .cache import CacheEntryWarning, discard, fetch, key_of
 
-__all__ = ["CompiledFunction", "c_compiler", "cache_dir", "jit_compile", "jit_key"]
+__all__ = ["CompiledFunction", "c_compiler", "cache_dir", "compiler_flags", "jit_compile",
+           "jit_key"]
 
 #: Functions with at least this many SX instructions are compiled to machine code.
 JIT_MIN_INSTRUCTIONS = 300
@@ -41,6 +45,11 @@ CFLAGS = ("-O2", "-fPIC", "-shared")
 _jit_memo: dict[str, ca.Function] = {}
 _jit_failed: dict[str, str] = {}  # key -> why this function's compilation failed
 _cc_versions: dict[str, str] = {}
+
+
+def compiler_flags() -> tuple[str, ...]:
+    """`CFLAGS` followed by the words of ``$SMCOSIM_CFLAGS`` (later flags win, e.g. ``-O1``)."""
+    return (*CFLAGS, *shlex.split(os.environ.get("SMCOSIM_CFLAGS", "")))
 
 
 def cache_dir() -> Path:
@@ -84,8 +93,8 @@ def c_compiler() -> tuple[str, str]:
 
 def jit_key(fn: ca.Function, cc: str, cc_version: str) -> str:
     """Cache key of ``fn`` compiled by ``cc``: hashes the serialized function, the CasADi
-    version, the compiler's path and version text, and `CFLAGS`."""
-    return key_of(fn.serialize(), ca.__version__, cc, cc_version, " ".join(CFLAGS))
+    version, the compiler's path and version text, and the flags (`compiler_flags`)."""
+    return key_of(fn.serialize(), ca.__version__, cc, cc_version, " ".join(compiler_flags()))
 
 
 def _build_shared_library(fn: ca.Function, name: str, cc: str, part: Path) -> None:
@@ -96,7 +105,8 @@ def _build_shared_library(fn: ca.Function, name: str, cc: str, part: Path) -> No
         cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
         cg.add(fcopy)
         cg.generate(tmp + os.sep)
-        subprocess.run([cc, *CFLAGS, str(Path(tmp) / f"{name}.c"), "-o", str(part), "-lm"],
+        source = str(Path(tmp) / f"{name}.c")
+        subprocess.run([cc, *compiler_flags(), source, "-o", str(part), "-lm"],
                        check=True, capture_output=True)
 
 
@@ -106,7 +116,7 @@ def _load(fn: ca.Function, key: str, cc: str, cc_version: str) -> ca.Function:
     so = cache_dir() / f"{name}.so"
     meta = {"function": fn.name(), "casadi": ca.__version__, "cc": cc,
             "cc_version": cc_version.splitlines()[0] if cc_version else "",
-            "cflags": list(CFLAGS)}
+            "cflags": list(compiler_flags())}
     what = f"compiled function {fn.name()!r}"
     fetch(so, lambda part: _build_shared_library(fn, name, cc, part), meta, what)
     try:

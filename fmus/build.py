@@ -344,9 +344,9 @@ def build_chain_fmu(
     friction, motor_inertia : bool, optional
         Override the chain's dynamics flags.
     coulomb_smoothing : float, optional
-        ε > 0 (rad/s): build the smooth-friction model of `fmus.friction` (Coulomb steps
-        replaced by tanh(q̇/ε) terms), which variable-step solvers integrate in model
-        exchange; None (default): the exact, discontinuous model.
+        ε > 0 (rad/s): build the smooth-friction model of `fmus.friction` with this ε;
+        None (default): the chain's own law (smooth with ``chain.coulomb_smoothing``, or the
+        exact step if that is None).
     q0, qd0, substeps, cc, keep_build_dir
         As for `build_plant_fmu`.
 
@@ -406,8 +406,8 @@ def main_build_fmu(argv: Sequence[str] | None, chain: SerialChain) -> int:
     p.add_argument("--no-motor-inertia", action="store_true",
                    help="leave out the motors' reflected inertia")
     p.add_argument("--coulomb-smoothing", type=float, default=None, metavar="EPS",
-                   help="smooth the Coulomb friction steps as tanh(qd/EPS) (rad/s), for "
-                        "variable-step solvers in model exchange")
+                   help="smooth the Coulomb friction as tanh(qd/EPS) with this EPS (rad/s) "
+                        "instead of the chain's own (0.01)")
     p.add_argument("--cc", default=None, help="C compiler (default $CC, gcc, cc)")
     p.add_argument("--keep-build-dir", default=None,
                    help="copy the generated C sources and the shared library there")

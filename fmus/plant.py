@@ -84,7 +84,7 @@ def cached_plant_fmu(chain: SerialChain, friction: bool | None = None,
     friction, motor_inertia : bool, optional
         Override the chain's dynamics flags.
     coulomb_smoothing : float, optional
-        Smooth Coulomb friction (`fmus.friction`).
+        Another smoothing speed ε of the Coulomb friction than the chain's (`fmus.friction`).
     """
     key, meta = plant_fmu_key(chain, friction, motor_inertia, coulomb_smoothing)
     path = cache_dir() / f"{chain.name}_{key}.fmu"
@@ -111,7 +111,7 @@ def plant_fmu_block(chain: SerialChain, q0: Any, qd0: Any = None, mode: str = "m
     friction, motor_inertia : bool, optional
         Override the chain's dynamics flags.
     coulomb_smoothing : float, optional
-        Smooth Coulomb friction (`fmus.friction`), for variable-step solvers.
+        Another smoothing speed ε of the Coulomb friction than the chain's (`fmus.friction`).
     """
     start = {"q0": np.asarray(q0, float)}
     if qd0 is not None:

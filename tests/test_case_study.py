@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from numpy_puma import dh_pdot, dh_points
+from summary_tolerance import assert_same_summary
 
 from diagrams.cases.section7.case_study import run_case_study
 
@@ -106,34 +107,43 @@ def test_cli_writes_figures_results_and_summary(cli_out):
     assert (out / "results.npz").stat().st_size > 1_000_000
 
 
-#: summary.json of `smcosim run` on main before the issue-9 redesign (commit 1fb4c89).
-REFERENCE = Path(__file__).parent / "data" / "section7_summary_pre_redesign.json"
+#: summary.json of `smcosim run` with the smooth Coulomb law (docs/choices.md, "Friction at
+#: rest"), regenerated from that run when the law became the default.
+REFERENCE = Path(__file__).parent / "data" / "section7_summary.json"
+#: summary.json of `smcosim run` on main before the issue-9 redesign (commit 1fb4c89), with the
+#: exact Coulomb step: the same run but for the torques of joints 3, 4 and 6.
+PRE_REDESIGN = Path(__file__).parent / "data" / "section7_summary_pre_redesign.json"
+#: What the smooth Coulomb law changed: the torque peaks (joint 6 held at rest, joints 3 and
+#: 4 near a zero crossing of their speed); nothing else moved by more than 1e-9.
+FRICTION_LAW_CHANGED = ("torque_peak", "torque_peak_after")
 
 
-def _same(got: object, want: object, where: str = "summary") -> None:
-    """Equal structure, equal strings/bools/None, numbers equal to 1e-12 (relative)."""
-    if isinstance(want, dict):
-        assert isinstance(got, dict) and set(got) == set(want), where
-        for k in want:
-            _same(got[k], want[k], f"{where}.{k}")
-    elif isinstance(want, list):
-        assert isinstance(got, list) and len(got) == len(want), where
-        for i, (g, w) in enumerate(zip(got, want, strict=True)):
-            _same(g, w, f"{where}[{i}]")
-    elif isinstance(want, bool) or want is None or isinstance(want, str):
-        assert got == want, f"{where}: {got!r} != {want!r}"
-    else:
-        assert isinstance(got, (int, float)) and not isinstance(got, bool), where
-        assert got == pytest.approx(want, rel=1e-12, abs=0), f"{where}: {got!r} != {want!r}"
+def _without_wall_time(summary: dict) -> dict:
+    out = dict(summary)
+    assert out.pop("wall_s_simulation") > 0  # measured wall time: differs from run to run
+    return out
 
 
-def test_summary_equals_the_pre_redesign_reference(cli_out):
+def test_summary_equals_the_reference(cli_out):
+    """Every number of summary.json against the reference, to the tolerances of
+    tests/summary_tolerance.py (tick counts equal, times to the tick, values to 1e-9)."""
     _, s = cli_out
-    want = json.loads(REFERENCE.read_text())
-    got = dict(s)
-    for key in ("wall_s_simulation",):  # measured wall time: differs from run to run
-        assert got.pop(key) > 0 and want.pop(key) > 0
-    _same(got, want)
+    assert_same_summary(_without_wall_time(s), _without_wall_time(json.loads(
+        REFERENCE.read_text())))
+
+
+def test_summary_equals_the_pre_redesign_run_but_for_the_friction_law(cli_out):
+    """The redesign changed no number, the Coulomb law only the torque peaks: the summary of
+    1fb4c89 holds for everything else; its torques differ where the law says."""
+    _, s = cli_out
+    got, want = _without_wall_time(s), _without_wall_time(json.loads(
+        PRE_REDESIGN.read_text()))
+    for key in FRICTION_LAW_CHANGED:
+        g, w = got.pop(key), want.pop(key)
+        assert len(g) == len(w) == 6
+        assert abs(g[5]) < 0.01 < 0.8 < w[5]  # joint 6 at rest: no Coulomb torque of 0.80 N m
+        assert_same_summary([g[0], g[1], g[4]], [w[0], w[1], w[4]])
+    assert_same_summary(got, want)
 
 
 def test_summary_structure(cli_out, case):

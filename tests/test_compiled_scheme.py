@@ -7,6 +7,7 @@ import warnings
 
 import numpy as np
 import pytest
+from summary_tolerance import assert_same_summary
 
 from blocks import Constant, ZeroOrderHold
 from blocks.core import NotTraceableError
@@ -175,32 +176,11 @@ def _adaptive_symbolic_equals_numeric(adaptive, flat, res, law, picked):
                 np.asarray(nxt).ravel(), rel=1e-12)
 
 
-def _numbers(got, want, where, skip):
-    """Equal structure and strings/bools/None; numbers to 1e-9 relative, except ``skip``."""
-    if isinstance(want, dict):
-        assert set(got) == set(want), where
-        for k in want:
-            _numbers(got[k], want[k], f"{where}.{k}", skip)
-    elif isinstance(want, (list, tuple)):
-        assert len(got) == len(want), where
-        for i, (g, w) in enumerate(zip(got, want, strict=True)):
-            _numbers(g, w, f"{where}[{i}]", skip)
-    elif isinstance(want, (bool, str, np.bool_)) or want is None:
-        assert got == want, f"{where}: {got!r} != {want!r}"
-    elif where not in skip:
-        assert abs(got - want) <= 1e-9 * abs(want), f"{where}: {got!r} != {want!r}"
-
-
 def test_section7_compiled_equals_interpreted(case):
     """The Section 7 run compiled: same ticks, every logged signal to 1e-9 relative, the same
-    summary (t_finish, intervals, claims), except the torque of joint 6.
-
-    Joint 6 is held at q̇_d6 = 0, so q̇_6 stays within ~1e-20 of zero, and the Coulomb
-    friction of the plant and of the inverse dynamics switches on its sign: a roundoff of
-    1e-20 (NumPy's BLAS and the generated C add RK4's four stages in different roundings)
-    flips tau_6 by twice the friction torque, in both models at once, so q and every other
-    signal stay equal. Its peak is checked to 1e-4, the rest of tau to 1e-9.
-    """
+    summary to the tolerances of tests/summary_tolerance.py (t_finish, intervals, claims,
+    the torques of every joint: the smooth Coulomb law leaves no sign for the round-off of
+    the held joint 6 to decide)."""
     from diagrams.cases.section7.case_study import run_case_study
 
     with warnings.catch_warnings():
@@ -213,16 +193,11 @@ def test_section7_compiled_equals_interpreted(case):
     assert rc.names == ri.names
     for n in ri.names:
         a, b = ri[n], rc[n]
-        if n == "jc.tau":
-            a, b = a[:, :5], b[:, :5]
         assert a.shape == b.shape, n
         assert np.abs(a - b).max() <= 1e-9 * max(1.0, float(np.abs(a).max())), n
-    flips = np.abs(ri["jc.tau"][:, 5] - rc["jc.tau"][:, 5]) > 1e-9
-    assert flips.mean() < 0.5  # a sign chatter at rest, not a different torque
-    skip = {"summary.torque_peak[5]", "summary.torque_peak_after[5]"}
-    _numbers(cc.summary, case.summary, "summary", skip)
-    for key in skip:
-        name, i = key.split(".")[1].split("[")
-        got, want = cc.summary[name][int(i[0])], case.summary[name][int(i[0])]
-        assert abs(got - want) <= 1e-4 * abs(want), key
+    got, want = dict(cc.summary), dict(case.summary)
+    for s in (got, want):
+        s.pop("wall_s_simulation", None)
+        s.pop("plant", None)
+    assert_same_summary(got, want)
     assert cc.summary["t_finish"] == case.summary["t_finish"]

@@ -82,9 +82,8 @@ def test_the_two_fmus_reproduce_the_native_section7_run(fmus_built):
     same = np.r_[False, (cmd[1:] == cmd[:-1]).all(axis=1)]
     tau, ref = fmu["robot.tau"], native["jc.tau"]
     assert 0.85 < same.mean() < 0.95
-    # joints 1-5; joint 6 is held at q̇ = 0 under Coulomb friction, whose sign flips with
-    # roundoff in compiled code (docs/compiled.md: its torque chatters differently)
-    assert np.abs(tau[same, :5] - ref[same, :5]).max() < 1e-6 * np.abs(ref).max()
+    # every joint, the held joint 6 included (the smooth Coulomb law: docs/choices.md)
+    assert np.abs(tau[same] - ref[same]).max() < 1e-6 * np.abs(ref).max()
     assert np.abs(tau[~same] - ref[~same]).max() > 1e-3 * np.abs(ref).max()
 
 

@@ -14,6 +14,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from blocks.core import ParameterError
 from blocks.robot import (
     DHLink,
     NullSpaceBasis,
@@ -22,6 +23,7 @@ from blocks.robot import (
     pseudo_inverse,
     svd_null_basis,
 )
+from blocks.robot.rne import COULOMB_SMOOTHING
 from diagrams.cases.section7.puma560 import PUMA560_TABLE, puma560
 
 rtb = pytest.importorskip("roboticstoolbox")
@@ -43,7 +45,9 @@ def _states(seed: int, n: int = 6, count: int = N_CONFIGS):
 
 @pytest.fixture(scope="module")
 def chain() -> SerialChain:
-    return puma560()
+    """The PUMA-560 with the toolbox's exact Coulomb step, to compare with RTB at any speed
+    (the default smooth law is `test_smooth_coulomb_friction_is_the_default`'s)."""
+    return puma560(coulomb_smoothing=None)
 
 
 @pytest.fixture(scope="module")
@@ -199,17 +203,47 @@ def test_rne_vs_rtb(chain, oracle, friction, motor_inertia):
         assert np.abs(np.array(rne(q, qd, qdd)).ravel() - bare).max() > 1.0
 
 
-def test_friction_convention(chain):
-    """Coulomb: |G| Tc+ for qd > 0, |G| Tc- for qd < 0, 0 at rest; viscous |G|² B qd."""
+def _friction_torque(chain: SerialChain, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
     rne = chain.inverse_dynamics_function(friction=True, motor_inertia=False)
     bare = chain.inverse_dynamics_function(friction=False, motor_inertia=False)
+    return np.array(rne(q, qd, np.zeros(6)) - bare(q, qd, np.zeros(6))).ravel()
+
+
+def test_friction_convention():
+    """The exact step (coulomb_smoothing=None): |G| Tc+ for qd > 0, |G| Tc- for qd < 0, 0 at
+    rest, even at a round-off speed of 1e-20; viscous |G|² B qd."""
+    exact = puma560(coulomb_smoothing=None)
     q = np.array([0.1, 0.2, -0.3, 0.4, -0.5, 0.6])
-    for qd in (np.full(6, 0.5), np.full(6, -0.5), np.zeros(6)):
-        fr = np.array(rne(q, qd, np.zeros(6)) - bare(q, qd, np.zeros(6))).ravel()
+    for qd in (np.full(6, 0.5), np.full(6, -0.5), np.zeros(6), np.full(6, 1e-20),
+               np.full(6, -1e-20)):
+        fr = _friction_torque(exact, q, qd)
         for j, row in enumerate(PUMA560_TABLE):
             g = abs(row["G"])
             tc = row["Tc"][0] if qd[j] > 0 else row["Tc"][1] if qd[j] < 0 else 0.0
             assert fr[j] == pytest.approx(g * g * row["B"] * qd[j] + g * tc, rel=1e-12, abs=1e-14)
+
+
+def test_smooth_coulomb_friction_is_the_default():
+    """The default law (ε = 0.01 rad/s): a tanh(qd/ε) + b tanh²(qd/ε); the exact step once
+    |qd| >= 50 ε; at a round-off speed the torque is round-off too (no sign decided by it)."""
+    chain = puma560()
+    assert chain.coulomb_smoothing == COULOMB_SMOOTHING == 0.01
+    q = np.array([0.1, 0.2, -0.3, 0.4, -0.5, 0.6])
+    for qd in (np.full(6, 0.5), np.full(6, -0.5), np.full(6, 0.01), np.full(6, -0.003)):
+        fr = _friction_torque(chain, q, qd)
+        for j, row in enumerate(PUMA560_TABLE):
+            g, (tcp, tcm) = abs(row["G"]), row["Tc"]
+            w = math.tanh(qd[j] / 0.01)
+            coulomb = 0.5 * (tcp - tcm) * w + 0.5 * (tcp + tcm) * w * w
+            want = g * g * row["B"] * qd[j] + g * coulomb
+            assert fr[j] == pytest.approx(want, rel=1e-12, abs=1e-14)
+            if abs(qd[j]) >= 0.5:
+                tc = tcp if qd[j] > 0 else tcm
+                assert fr[j] == pytest.approx(g * g * row["B"] * qd[j] + g * tc, rel=1e-12)
+    for speed in (0.0, 1e-20, -1e-20):
+        assert np.abs(_friction_torque(chain, q, np.full(6, speed))).max() < 1e-15
+    with pytest.raises(ParameterError, match="'coulomb_smoothing' must be None or a speed > 0"):
+        puma560(coulomb_smoothing=0.0)
 
 
 @pytest.mark.parametrize("motor_inertia", [True, False])
@@ -265,7 +299,7 @@ def test_general_chain_with_prismatic_joints_vs_rtb():
         else:
             ours.append(DHLink(prismatic=True, **kw))
             theirs.append(rtb.PrismaticDH(theta=0.0, **kw))
-    chain = SerialChain(ours, name="rprrp")
+    chain = SerialChain(ours, name="rprrp", coulomb_smoothing=None)  # RTB: the step
     robot = rtb.DHRobot(theirs, name="rprrp")
     frames, jac = chain.frames_function(), chain.jacobian_function()
     rne, Mf = chain.inverse_dynamics_function(), chain.inertia_function()

@@ -16,11 +16,13 @@ roboticstoolbox-python ``DHRobot.rne``):
 
 - gravity is ``[0, 0, -9.81]`` m/s² in the base frame by default (the base is accelerated
   upwards by ``-gravity`` in the recursion);
-- the joint torque includes, when switched on, the reflected motor inertia
-  ``G² Jm q̈`` and the friction torque ``|G| (B |G| q̇ + Tc(q̇))`` that the motor must
-  overcome, where ``Tc(q̇) = Tc+`` for ``q̇ > 0``, ``Tc-`` for ``q̇ < 0`` (``Tc-`` is normally
-  negative) and 0 at rest. ``B``, ``Tc`` and ``Jm`` are referred to the motor side, hence
-  the ``|G|`` factors (the PUMA has negative gear ratios on joints 1 and 3).
+- the joint torque includes, when switched on, the reflected motor inertia ``G² Jm q̈`` and
+  the friction torque ``|G| (B |G| q̇ + Tc(q̇))`` that the motor must overcome; ``B``, ``Tc``
+  and ``Jm`` are referred to the motor side, hence the ``|G|`` factors (the PUMA has negative
+  gear ratios on joints 1 and 3). The toolbox's ``Tc(q̇)`` is ``Tc+`` for q̇ > 0, ``Tc-`` for
+  q̇ < 0, 0 at rest; ours is smoothed over ``|q̇| ~ ε`` (``coulomb_smoothing``; None: the step;
+  `blocks.robot.rne.coulomb_torque`), so that no torque is decided by the round-off sign of a
+  held joint's q̇ (docs/choices.md, "Friction at rest").
 
 The robot equation is then ``tau = M(q) q̈ + h(q, q̇)`` and the forward dynamics
 ``q̈ = M(q)⁻¹ (tau − h(q, q̇))`` (Section 7 of the paper simulates the PUMA-560 this way).
@@ -37,7 +39,7 @@ import numpy as np
 
 from ..core import ParameterError, check_flag, check_vector
 from .links import ChainLink
-from .rne import newton_euler
+from .rne import COULOMB_SMOOTHING, check_coulomb_smoothing, newton_euler
 
 __all__ = ["SerialChain", "GRAVITY"]
 
@@ -84,6 +86,9 @@ class SerialChain:
     missing_inertial : sequence of str
         Links without inertial data (the URDF reader fills it): the dynamics methods refuse
         to run, naming them; kinematics works.
+    coulomb_smoothing : float or None
+        ε > 0 of the smooth Coulomb law (`blocks.robot.rne.coulomb_torque`), rad/s (m/s for
+        a prismatic joint), default 0.01; None: the exact step.
 
     Attributes
     ----------
@@ -107,6 +112,7 @@ class SerialChain:
         motor_inertia: bool = True,
         tool: Any = None,
         missing_inertial: Sequence[str] = (),
+        coulomb_smoothing: float | None = COULOMB_SMOOTHING,
     ) -> None:
         links = tuple(links)
         if not links:
@@ -131,6 +137,7 @@ class SerialChain:
         self.friction = check_flag(f"SerialChain {name!r}", "friction", friction)
         self.motor_inertia = check_flag(f"SerialChain {name!r}", "motor_inertia", motor_inertia)
         self.tool = tool
+        self.coulomb_smoothing = check_coulomb_smoothing(f"SerialChain {name!r}", coulomb_smoothing)
         self.missing_inertial = tuple(str(s) for s in missing_inertial)
         self.q = ca.SX.sym("q", self.n)
         self.qd = ca.SX.sym("qd", self.n)
@@ -141,10 +148,8 @@ class SerialChain:
     # -- constructors ---------------------------------------------------------------------
     @classmethod
     def from_dh(cls, table: Sequence[Mapping[str, Any]], **kwargs: Any) -> SerialChain:
-        """A chain from a standard-DH table: one dict of `DHLink` keywords per link.
-
-        ``kwargs`` go to `SerialChain` (name, gravity, friction, motor_inertia, tool).
-        """
+        """A chain from a standard-DH table: one dict of `DHLink` keywords per link;
+        ``kwargs`` go to `SerialChain` (name, gravity, friction, coulomb_smoothing, ...)."""
         from .dh import DHLink
 
         return cls([DHLink(**row) for row in table], **kwargs)
@@ -154,8 +159,7 @@ class SerialChain:
         """A chain from a modified-DH (Craig) table: one dict of `modified_dh_link` keywords
         per link (``a``, ``alpha`` of the previous link, ``d``, ``offset``, inertial data).
 
-        ``kwargs`` go to `SerialChain` (name, gravity, friction, motor_inertia, tool — e.g.
-        the flange ``Tz(d_F)``).
+        ``kwargs`` go to `SerialChain` (name, gravity, ..., tool — e.g. the flange ``Tz(d_F)``).
         """
         from .dh import modified_dh_link
 
@@ -296,7 +300,8 @@ class SerialChain:
         g = self.gravity if gravity is None else np.asarray(gravity, dtype=float)
         use_fric = _check_flag(friction, self.friction)
         use_jm = _check_flag(motor_inertia, self.motor_inertia)
-        return newton_euler(self.links, q, qd, qdd, g, use_fric, use_jm)
+        return newton_euler(self.links, q, qd, qdd, g, use_fric, use_jm,
+                            self.coulomb_smoothing)
 
     def inertia(self, q: Any = None, *, motor_inertia: bool | None = None) -> ca.SX:
         """Joint-space inertia matrix M(q) (n x n SX), the Jacobian of RNE w.r.t. q̈."""

@@ -30,6 +30,7 @@ from ..core import ParameterError, check_vector
 from .chain import SerialChain
 from .links import inertia_matrix
 from .plant import RobotPlant
+from .rne import coulomb_torque
 
 __all__ = ["PerturbedRobotPlant"]
 
@@ -63,8 +64,7 @@ def _friction_terms(chain: SerialChain, qd: ca.SX) -> tuple[ca.SX, ca.SX]:
     for i, link in enumerate(chain.links):
         gabs = abs(link.G)
         visc.append(gabs * gabs * link.B * qd[i])
-        tcp, tcm = link.Tc
-        coul.append(gabs * (tcp * (qd[i] > 0) + tcm * (qd[i] < 0)))
+        coul.append(gabs * coulomb_torque(link.Tc, qd[i], chain.coulomb_smoothing))
     return ca.vertcat(*visc), ca.vertcat(*coul)
 
 

@@ -18,6 +18,7 @@ import numpy as np
 
 from blocks import ParameterError
 from blocks.constraints.constraint import ConstraintSet
+from blocks.robot.rne import COULOMB_SMOOTHING
 from blocks.robot.spray_task import SprayTask
 from diagrams.fig1.builder import (
     Fig1Model,
@@ -68,6 +69,8 @@ class Section7Params(SchemeParams):
         against it: p_ref(0) − p(q0) within `E_P0_TOL` (None: not checked).
     lam_end : stop when λ reaches it (2π).
     friction, motor_inertia : dynamics options of the robot model (RTB 7.1 includes both).
+    coulomb_smoothing : ε of the smooth Coulomb friction, rad/s (docs/choices.md, "Friction
+        at rest"); None: the toolbox's exact step.
     b_c : classical performance vector (ii), zero.
     check_bounds : evaluate the u+ lower bounds of eqs (22)-(23) and (30)-(31) every tick.
     """
@@ -105,6 +108,7 @@ class Section7Params(SchemeParams):
     q0: list[float] = field(default_factory=lambda: [-0.316, 1.368, -3.821, -0.401, 0.923])
     friction: bool = True
     motor_inertia: bool = True
+    coulomb_smoothing: float | None = COULOMB_SMOOTHING
 
     _POSITIVE = SchemeParams._POSITIVE + ("K_PC", "K_RR_planes", "K_RR_joints", "K_RR_or",
                                           "wrist_to_nozzle", "standoff", "beta_max")
@@ -120,6 +124,8 @@ class Section7Params(SchemeParams):
         super().validate(5)
         for name in ("y_a", "y_b", "z_c", "z_d", "y_e", "y_f", "p5_offset"):
             check_number("Section7Params", name, getattr(self, name), positive=False)
+        if self.coulomb_smoothing is not None:
+            check_number("Section7Params", "coulomb_smoothing", self.coulomb_smoothing)
         for name, top in self._TOOL_MAX.items():
             if getattr(self, name) > top:
                 raise ParameterError(f"Section7Params: {name!r} must be at most {top} m (a "
@@ -204,7 +210,8 @@ def _check_initial_error(p: Section7Params, model: Fig1Model) -> None:
 def section7_models(p: Section7Params) -> tuple[SprayTask, ConstraintSet, ConstraintSet]:
     """The PUMA-560 spray task and the Section 7.1 PCA and RRS constraint sets for ``p``
     (what `build_section7` wires; built once and reused by studies that vary only gains)."""
-    chain = puma560(friction=p.friction, motor_inertia=p.motor_inertia)
+    chain = puma560(friction=p.friction, motor_inertia=p.motor_inertia,
+                    coulomb_smoothing=p.coulomb_smoothing)
     try:
         task = SprayTask(chain, tool_to_point=p.wrist_to_nozzle + p.standoff,
                          wrist_to_nozzle=p.wrist_to_nozzle, p5_offset=p.p5_offset)

@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 
 from blocks.robot.dh import DHLink, SerialChain
+from blocks.robot.rne import COULOMB_SMOOTHING
 
 __all__ = ["PUMA560_TABLE", "puma560"]
 
@@ -55,7 +56,8 @@ PUMA560_TABLE: tuple[dict, ...] = (
 )
 
 
-def puma560(*, friction: bool = True, motor_inertia: bool = True) -> SerialChain:
+def puma560(*, friction: bool = True, motor_inertia: bool = True,
+            coulomb_smoothing: float | None = COULOMB_SMOOTHING) -> SerialChain:
     """The PUMA-560 (Robotics Toolbox Release 7.1) as a 6-joint `SerialChain`, no pedestal.
 
     Parameters
@@ -63,6 +65,10 @@ def puma560(*, friction: bool = True, motor_inertia: bool = True) -> SerialChain
     friction, motor_inertia : bool
         Defaults of the chain's dynamics flags (viscous + Coulomb friction, reflected motor
         inertia ``G² Jm``); both on, as in the toolbox's ``rne``.
+    coulomb_smoothing : float or None
+        ε of the smooth Coulomb friction (`blocks.robot.rne.coulomb_torque`), rad/s; None:
+        the toolbox's exact step.
     """
     links = [DHLink(**row) for row in PUMA560_TABLE]
-    return SerialChain(links, name="puma560", friction=friction, motor_inertia=motor_inertia)
+    return SerialChain(links, name="puma560", friction=friction, motor_inertia=motor_inertia,
+                       coulomb_smoothing=coulomb_smoothing)
