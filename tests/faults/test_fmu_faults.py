@@ -167,8 +167,9 @@ def test_plant_fmu_cache_key_hashes_the_model_and_the_tool_chain(tmp_path, monke
     k1, meta = plant_fmu_key(_pendulum(0.5))
     k2, _ = plant_fmu_key(_pendulum(0.6))  # a changed DH table: another FMU
     k3, _ = plant_fmu_key(_pendulum(0.5), friction=False)
-    k4, _ = plant_fmu_key(_pendulum(0.5), coulomb_smoothing=0.01)
+    k4, _ = plant_fmu_key(_pendulum(0.5), coulomb_smoothing=0.02)  # not the chain's 0.01
     assert len({k1, k2, k3, k4}) == 4 and plant_fmu_key(_pendulum(0.5))[0] == k1
+    assert plant_fmu_key(_pendulum(0.5), coulomb_smoothing=0.01)[0] == k1  # the chain's law
     assert set(meta) >= {"casadi", "cc", "cc_version", "cflags"}
 
 
