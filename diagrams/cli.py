@@ -1,8 +1,9 @@
 """The ``smcosim`` command: run the Section 7 case study, build the PUMA-560 FMU.
 
-``smcosim run --out DIR [--case section7|panda] [--plant native|fmu] [--fmu PATH] [--debug]``
-    Runs the case study (Fig. 1 loop, Section 7.3 conditions; ``--case panda``: the same
-    study on the Franka Panda, docs/panda.md) with a progress bar and writes
+``smcosim run --out DIR [--case NAME] [--plant native|fmu] [--fmu PATH] [--debug]``
+    Runs a case (`diagrams.registry`; default ``section7``: the Fig. 1 loop in the Section
+    7.3 conditions; ``--case panda``: the same study on the Franka Panda, docs/panda.md)
+    with a progress bar and writes
     Figs 5-12 (``figNN.png``), the results (``results.npz``) and ``summary.json`` into DIR,
     all at once (`diagrams.outfolder`). ``--fmu PATH`` runs a given plant FMU (model
     exchange, parameters ``q0[i]``) instead of the native model or the project's own FMU.
@@ -15,13 +16,17 @@
 ``smcosim export-fmu --out PATH [--diagram MODULE:ATTR] [--step S]``
     Exports a diagram with exposed inputs and outputs as an FMI 2.0 co-simulation FMU
     (`diagrams.export`); by default the Section 7 controller (everything of Fig. 1 but the
-    robot) with the communication step T_s.
+    robot) with the communication step T_s; ``--case NAME``: that case's exported diagram.
 
 ``smcosim compare --out DIR [--case section7] [--variants fixed,adaptive,qp]``
     Runs the case three ways (the paper's fixed switching gains, adaptive gains, a QP in place
     of the PCA and RRS; `diagrams.fig1.compare`) and writes ``comparison.json``,
-    ``comparison.md`` and ``comparison.png`` into DIR. A case takes part when its package
-    ``diagrams.cases.<case>`` has ``comparison() -> (build, analyse)``.
+    ``comparison.md`` and ``comparison.png`` into DIR. A case takes part when its registry
+    entry has ``comparison() -> (build, analyse)``.
+
+``smcosim cases``
+    Lists the registered cases (built-in, and those packages add through the entry-point
+    group ``smcosim.cases``, docs/own_robot.md) and the commands each takes.
 
 Every error is one line on stderr and a non-zero exit (2: bad input, refused before the
 run; 1: the run failed; 130: interrupted); ``--debug`` shows the traceback instead.
@@ -35,7 +40,6 @@ run; 1: the run failed; 130: interrupted); ``--debug`` shows the traceback inste
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 import warnings
 from pathlib import Path
@@ -74,14 +78,14 @@ def _plant(args: argparse.Namespace) -> Any:
 
 
 def _runner(name: str) -> Any:
-    """``run(out, plant=, integrator=, progress=) -> report`` of the case ``--case`` names."""
-    if name == "panda":
-        from .cases.panda import run_and_write_panda
+    """``run(out, plant=, integrator=, progress=) -> report`` of the case ``--case`` names
+    (`diagrams.registry`)."""
+    from .registry import UnknownCaseError, case
 
-        return run_and_write_panda
-    from .cases.section7.run import run
-
-    return run
+    try:
+        return case(name).load("run")
+    except UnknownCaseError as exc:
+        raise _UsageError(f"--case: {exc}") from None
 
 
 class _UsageError(ValueError):
@@ -162,16 +166,23 @@ class _RunFailed(RuntimeError):
 
 
 def _compare_case(name: str) -> tuple[Any, Any]:
-    """``(build, analyse)`` of a case package; a `_UsageError` naming what is missing."""
+    """``(build, analyse)`` of a registered case; a `_UsageError` naming what is missing."""
+    from .registry import UnknownCaseError, case
+
     try:
-        mod = importlib.import_module(f"diagrams.cases.{name}")
-    except ModuleNotFoundError as exc:
-        raise _UsageError(f"--case {name!r}: no such case ({exc})") from None
-    entry = getattr(mod, "comparison", None)
-    if entry is None:
-        raise _UsageError(f"--case {name!r}: diagrams.cases.{name} has no comparison() "
-                          "(it must return (build, analyse))")
+        entry = case(name).load("comparison")
+    except UnknownCaseError as exc:
+        raise _UsageError(f"--case: {exc} (comparison() must return (build, analyse))") \
+            from None
     return entry()
+
+
+def _cases(args: argparse.Namespace) -> int:
+    from .registry import describe
+
+    for name, summary, origin, cmds in describe():
+        sys.stdout.write(f"{name:12s} {summary}\n{'':12s} ({origin}; {', '.join(cmds)})\n")
+    return 0
 
 
 def _compare(args: argparse.Namespace) -> int:
@@ -216,8 +227,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--fmu", default=None, metavar="PATH",
                      help="run this plant FMU (model exchange; input tau, outputs q, qd)")
     run.add_argument("--integrator", choices=("rk4", "solve_ivp"), default="rk4")
-    run.add_argument("--case", choices=("section7", "panda"), default="section7",
-                     help="the PUMA-560 of Section 7 (default) or the Franka Panda")
+    run.add_argument("--case", default="section7",
+                     help="a registered case (smcosim cases): section7 (default, the PUMA-560), "
+                          "panda, or one a package adds")
     bar = run.add_mutually_exclusive_group()
     bar.add_argument("--progress", dest="progress", action="store_const", const=True,
                      default=None, help="progress bar on stderr even when it is not a terminal")
@@ -227,13 +239,15 @@ def _parser() -> argparse.ArgumentParser:
     run.set_defaults(func=_run)
     cmp = sub.add_parser("compare", help="fixed gains, adaptive gains and a QP on one case")
     cmp.add_argument("--out", default="out", help="output folder (default: out)")
-    cmp.add_argument("--case", default="section7", help="case package (default: section7)")
+    cmp.add_argument("--case", default="section7",
+                     help="a registered case (smcosim cases; default: section7)")
     cmp.add_argument("--variants", default="fixed,adaptive,qp",
                      help="comma-separated subset of fixed,adaptive,qp")
     cmp.add_argument("--t-max", type=float, default=60.0, help="give up after this, s")
     cmp.add_argument("--debug", action="store_true", help="show tracebacks")
     cmp.set_defaults(func=_compare)
     _add_sweep_parser(sub)
+    sub.add_parser("cases", help="list the registered cases").set_defaults(func=_cases)
     sub.add_parser("build-fmu", add_help=False,
                    help="build the PUMA-560 plant FMU (--out PATH; --help for options)")
     sub.add_parser("export-fmu", add_help=False,
@@ -253,7 +267,21 @@ def _build_fmu(argv: list[str]) -> int:
 def _export_fmu(argv: list[str]) -> int:
     from diagrams.export import main_export_fmu
 
-    return int(main_export_fmu(argv, "diagrams.cases.section7.export:controller") or 0)
+    from .registry import UnknownCaseError, case
+
+    name = "section7"
+    if "--case" in argv:  # the case whose diagram is the default (before the exporter's parser)
+        at = argv.index("--case")
+        if at + 1 >= len(argv):
+            raise _UsageError("--case needs a case name (smcosim cases)")
+        name, argv = argv[at + 1], argv[:at] + argv[at + 2:]
+    try:
+        default = case(name).export
+        if default is None:
+            case(name).load("export")
+    except UnknownCaseError as exc:
+        raise _UsageError(f"--case: {exc}") from None
+    return int(main_export_fmu(argv, default) or 0)
 
 
 #: Commands whose options their own parser reads (everything after the command's name).

@@ -110,7 +110,7 @@ def test_cli_compare_writes_the_files(runs, tmp_path, monkeypatch, capsys):
 
 @pytest.mark.parametrize("argv, match", [
     (["--variants", "fixed,pid"], r"--variants: unknown variant\(s\) \['pid'\]"),
-    (["--case", "nosuch"], "--case 'nosuch': no such case"),
+    (["--case", "nosuch"], "--case: no case 'nosuch'; the cases: "),
 ])
 def test_cli_compare_refuses_bad_input_by_name(argv, match, tmp_path, capsys):
     assert cli.main(["compare", "--out", str(tmp_path / "out"), *argv]) == 2

@@ -58,9 +58,18 @@ class Point:
 
 
 def resolve(ref: Any) -> Any:
-    """The object named ``"package.module:attribute"`` (objects are returned as they are)."""
+    """The object named ``"package.module:attribute"``, or ``"case:NAME:STUDY"`` (the study
+    of a registered case, `diagrams.registry`); objects are returned as they are."""
     if not isinstance(ref, str):
         return ref
+    if ref.startswith("case:"):
+        from ..registry import UnknownCaseError, case
+
+        _, name, study = (ref.split(":") + ["", ""])[:3]
+        try:
+            return case(name).study(study)
+        except UnknownCaseError as exc:
+            raise SpecError(f"sweep spec: {ref!r}: {exc}") from exc
     mod, sep, attr = ref.partition(":")
     if not sep or not mod or not attr:
         raise SpecError(f"sweep spec: {ref!r} must be 'package.module:name'")
