@@ -13,7 +13,11 @@ the ``base`` link to the ``tip`` link and returns the chain of their movable joi
   (fixed joints, on the path or off it); their ``<inertial>`` (``mass``, ``origin`` of the
   centre-of-mass frame, ``inertia`` tensor in that frame) are combined about the body's COM
   in frame ``i``;
-- ``<limit lower upper velocity effort>`` give ``qlim``, ``qd_max`` and ``tau_max``;
+- ``<limit lower upper velocity effort>`` give ``qlim``, ``qd_max`` and ``tau_max``; a
+  missing or zero ``velocity``/``effort`` (how many files write "unknown") is no limit, and
+  placeholders are flagged with a `URDFPlaceholderWarning`: a missing limit, the same
+  ``velocity`` (or ``effort``) on every joint (e.g. 10 rad/s throughout), the same mass and
+  inertia on every moving body;
   ``<dynamics damping friction>`` give the joint-side viscous ``B`` and Coulomb
   ``Tc = (friction, -friction)`` (with ``G = 1``); URDF has no motor model, so ``drives``
   may supply ``Jm``, ``G``, ``B``, ``Tc`` per joint.
@@ -29,6 +33,7 @@ joint) are fixed to the world and play no part, nor do branches hanging off them
 
 from __future__ import annotations
 
+import warnings
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -41,7 +46,7 @@ from ..core import ParameterError
 from .chain import GRAVITY, SerialChain
 from .links import JointLink, homogeneous, rpy_matrix
 
-__all__ = ["read_urdf"]
+__all__ = ["URDFPlaceholderWarning", "read_urdf"]
 
 _MOVABLE = ("revolute", "continuous", "prismatic")
 
@@ -257,9 +262,9 @@ def _limits(where: str, j: _Joint) -> dict[str, Any]:
                        _number(where + " <limit>", el, "upper", 0.0))
     for attr, key in (("velocity", "qd_max"), ("effort", "tau_max")):
         v = _number(where + " <limit>", el, attr, None)
-        if v is not None and not v > 0:
-            raise ParameterError(f"{where}: <limit {attr}> must be > 0, got {v!r}")
-        out[key] = v
+        if v is not None and v < 0:
+            raise ParameterError(f"{where}: <limit {attr}> must be >= 0, got {v!r}")
+        out[key] = v if v else None  # 0 is how many URDF files write "unknown"
     dyn = j.element.find("dynamics")
     damping = _number(where + " <dynamics>", dyn, "damping", 0.0)
     fric = _number(where + " <dynamics>", dyn, "friction", 0.0)
@@ -267,6 +272,32 @@ def _limits(where: str, j: _Joint) -> dict[str, Any]:
         raise ParameterError(f"{where}: <dynamics damping friction> must be >= 0")
     out.update(B=damping, Tc=(fric, -fric))
     return out
+
+
+class URDFPlaceholderWarning(UserWarning):
+    """A URDF value that looks like a placeholder, not the robot's (see `read_urdf`)."""
+
+
+def _flag_placeholders(label: str, links: Sequence[JointLink]) -> None:
+    """Warn about limits and inertials that are missing or look made up (module docstring)."""
+    names = [lk.name for lk in links]
+    for key, attr, use in (("qd_max", "velocity", "the joint speed limits q̇_max (eq 12)"),
+                           ("tau_max", "effort", "the torque limits")):
+        values = [getattr(lk, key) for lk in links]
+        unknown = [nm for nm, v in zip(names, values, strict=True) if v is None]
+        if unknown:
+            warnings.warn(f"URDF {label!r}: joints {unknown} have no <limit {attr}> (or 0): "
+                          f"{use} are unknown there; take them from the robot's datasheet",
+                          URDFPlaceholderWarning, stacklevel=3)
+        elif len(links) >= 3 and len(set(values)) == 1:
+            warnings.warn(f"URDF {label!r}: every joint has <limit {attr}={values[0]:g}>: a "
+                          f"placeholder, not {use} of the robot; take them from its datasheet",
+                          URDFPlaceholderWarning, stacklevel=3)
+    bodies = {(lk.m, *np.round(np.asarray(lk.I, float).ravel(), 12)) for lk in links}
+    if len(links) >= 3 and len(bodies) == 1 and links[0].m > 0:
+        warnings.warn(f"URDF {label!r}: every moving body has the same mass ({links[0].m:g} kg) "
+                      "and inertia: placeholder inertials, so the dynamics are not the robot's",
+                      URDFPlaceholderWarning, stacklevel=3)
 
 
 def read_urdf(
@@ -340,6 +371,7 @@ def read_urdf(
                              prismatic=j.type == "prismatic", m=body.m, r=tuple(body.c),
                              I=0.5 * (body.I + body.I.T), **kw))
         fixed = np.eye(4)
+    _flag_placeholders(label, out)
     chain_name = name if name is not None else (root.get("name") or label)
     return SerialChain(out, name=chain_name, gravity=gravity, friction=friction,
                        motor_inertia=motor_inertia, tool=fixed, missing_inertial=missing)

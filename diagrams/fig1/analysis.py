@@ -312,8 +312,11 @@ class Fig1Analysis:
         return {
             "max_workspace_speed_ratio_after": float(ratio[after].max()) if after.any() else None,
             "max_joint_speed_after": qd[after].max(axis=0).tolist() if after.any() else None,
-            "max_workspace_speed_ratio_before_1cm": float(ratio[before].max()),
-            "max_joint_speed_before_1cm": qd[before].max(axis=0).tolist(),
+            # None when the run starts within 1 cm of the path (no initial phase)
+            "max_workspace_speed_ratio_before_1cm": float(ratio[before].max())
+            if before.any() else None,
+            "max_joint_speed_before_1cm": qd[before].max(axis=0).tolist()
+            if before.any() else None,
             "lambda_dot_max": float(self.lam_dot.max()),
         }
 

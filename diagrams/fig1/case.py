@@ -1,12 +1,15 @@
 """A finished Fig. 1 run of the spray task on any robot: analysis, claims, outputs.
 
 `CaseStudy` is the one analysis of a run (`diagrams.fig1.analysis.Fig1Analysis`) plus what
-only the spray task has (link end-points, tool angle, normalised joints) and the summary:
+only the spray task has (link end-points, tool angle, normalised joints, the `SprayLayout`
+the figures draw, read from the case's parameters) and the summary:
 the analysis' numbers and the claims of Section 7.4 (`diagrams.fig1.claims`). `run_case`
 builds a case's diagram with its ``build`` function, runs it until λ reaches its end and
 returns the `CaseStudy`; `write_outputs` writes the figures (`diagrams.fig1.figures`),
 ``results.npz`` and ``summary.json``. Every case (the PUMA-560 of Section 7, the Panda) goes
-through these, so their numbers, claims and figures come from the same code.
+through these, so their numbers, claims and figures come from the same code. What the
+figures need beyond `SchemeParams` (`CaseStudy.check`: a spray task and its layout) is
+checked before the run, so a case that lacks it is refused before any time is spent.
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ from diagrams.simulator import Simulator
 from .analysis import Fig1Analysis
 from .claims import claims
 from .figures import write_all
+from .spray import SprayLayout, check_spray_task
 
 __all__ = ["CaseStudy", "run_case", "run_and_write", "write_and_report", "write_outputs"]
 
@@ -52,7 +56,21 @@ class CaseStudy(Fig1Analysis):
         ``q_norm``, ``speed_ratio``, ``qd``, ``tau``, ``sigma_pca``, ``sigma_rrs``).
     summary : dict
         The JSON-able account of Section 7.4: the analysis' numbers and the claims.
+    layout : SprayLayout
+        The canvas, side planes, tool angle limit and joint ranges the figures draw.
     """
+
+    @staticmethod
+    def check(model: Any) -> SprayLayout:
+        """Refuse, before the run, a model whose figures cannot be drawn: the task must be a
+        spray task and the parameters must have the `SprayLayout` fields (a `ParameterError`
+        naming what is missing)."""
+        check_spray_task(model.task)
+        return SprayLayout.of(model.params, model.task.n)
+
+    @cached_property
+    def layout(self) -> SprayLayout:
+        return self.check(self.model)
 
     @cached_property
     def _spray(self) -> tuple[np.ndarray, np.ndarray]:
@@ -71,8 +89,8 @@ class CaseStudy(Fig1Analysis):
 
     @cached_property
     def q_norm(self) -> np.ndarray:
-        p = self.model.params
-        return (self.q - np.asarray(p.q_mid)) / (np.asarray(p.dq_max) / 2)
+        lay = self.layout
+        return (self.q - np.asarray(lay.q_mid)) / (np.asarray(lay.dq_max) / 2)
 
     @cached_property
     def signals(self) -> dict[str, np.ndarray]:
@@ -133,6 +151,7 @@ def run_case(build: Callable[..., Any], params: Any = None, plant: Any = "native
     if key is not None and key in RUNS:
         return RUNS[key]
     model = build(params, plant=plant)
+    CaseStudy.check(model)  # what the figures need, before any time is spent
     if mode == "compiled":
         from diagrams.compiled import CompiledSimulator
 

@@ -104,8 +104,9 @@ def _fig12(case: Any, out: dict[str, Any]) -> list[dict[str, Any]]:
                f"initial phase (to {100 * (tol - 1):.0f}% chattering)", ok_w and ok_j,
                max_workspace_speed_ratio_after=ratio_after, max_joint_speed_after=joints_after),
         _claim("12", "velocity limits are exceeded at the beginning (initial error correction)",
-               saa["max_workspace_speed_ratio_before_1cm"] > 1.0
-               or (np.asarray(saa["max_joint_speed_before_1cm"]) > qmax).any(),
+               saa["max_joint_speed_before_1cm"] is not None  # None: started within 1 cm
+               and (saa["max_workspace_speed_ratio_before_1cm"] > 1.0
+                    or (np.asarray(saa["max_joint_speed_before_1cm"]) > qmax).any()),
                max_workspace_speed_ratio_before_1cm=saa["max_workspace_speed_ratio_before_1cm"],
                max_joint_speed_before_1cm=saa["max_joint_speed_before_1cm"]),
     ]

@@ -102,7 +102,7 @@ def fig5(case: CaseStudy) -> Figure:
     nozzle; coinciding points share a label); the thick dashed line joins the nozzle p_P and
     the tracked point p, d_S = 0.25 m away.
     """
-    s, prm = case.signals, case.model.params
+    s, prm = case.signals, case.layout
     p_ref, p_star = case.sig("p_ref"), case.sig("p_star")
     ends = s["endpoints"][0]  # (3, P)
     last = ends.shape[1] - 1
@@ -207,7 +207,7 @@ def fig7(case: CaseStudy) -> Figure:
 # ----------------------------------------------------------------------------- Fig. 8
 def fig8(case: CaseStudy) -> Figure:
     """Fig. 8: front view (y-z) of p_ref, p*_ref and p with the canvas planes a-d (dashed)."""
-    s, prm = case.signals, case.model.params
+    s, prm = case.signals, case.layout
     fig = Figure(figsize=(7.0, 5.4), layout="constrained")
     ax = fig.add_subplot()
     ax.plot(case.sig("p_ref")[:, 1], case.sig("p_ref")[:, 2], ls=":", color="C0", lw=1.2,
@@ -270,7 +270,7 @@ def fig10(case: CaseStudy) -> Figure:
     Static end-points (p1) and those coinciding with an earlier one over the run (the PUMA's
     p5 = p4, the wrist centre) are not drawn (footnote 7).
     """
-    s, prm = case.signals, case.model.params
+    s, prm = case.signals, case.layout
     t = case.t
     ends = s["endpoints"]
     last = ends.shape[2] - 1
