@@ -9,6 +9,10 @@
     exchange, parameters ``q0[i]``) instead of the native model or the project's own FMU.
     An interrupted (Ctrl-C) or failed run writes nothing into DIR; what it computed goes to
     ``DIR.partial/results.npz``.
+``smcosim run --robot ROBOT.urdf --task TASK.toml --out DIR``
+    The same study on a robot of one's own, placed by a task file (docs/own_robot.md): the
+    same figures, ``summary.json`` (with a ``robot`` entry: how every value was chosen) and
+    claims, through the same code.
 ``smcosim build-fmu --out PATH``
     Builds the PUMA-560 plant FMU from the project's CasADi model; a PATH that is a folder
     gets ``PATH/smcosim_puma560.fmu``.
@@ -88,6 +92,20 @@ def _runner(name: str) -> Any:
         raise _UsageError(f"--case: {exc}") from None
 
 
+def _robot_runner(args: argparse.Namespace) -> Any:
+    """``run(out, ...)`` of ``--robot URDF --task TOML`` (`diagrams.cases.robot`)."""
+    if not (args.robot and args.task) or args.case is not None:
+        raise _UsageError("--robot URDF and --task TOML go together, without --case")
+    for opt, path in (("--robot", args.robot), ("--task", args.task)):
+        if not Path(path).is_file():
+            raise _UsageError(f"{opt} {path!r}: no such file")
+    from functools import partial
+
+    from .cases.robot import run_and_write_robot
+
+    return partial(run_and_write_robot, args.robot, args.task)
+
+
 class _UsageError(ValueError):
     """A bad combination of options."""
 
@@ -96,7 +114,7 @@ def _run(args: argparse.Namespace) -> int:
     from . import errors
     from .outfolder import StagedFolder
 
-    run = _runner(args.case)
+    run = _robot_runner(args) if args.robot or args.task else _runner(args.case or "section7")
 
     plant = _plant(args)
     stage = StagedFolder(args.out)  # refuses a bad --out before any time is spent
@@ -227,9 +245,13 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--fmu", default=None, metavar="PATH",
                      help="run this plant FMU (model exchange; input tau, outputs q, qd)")
     run.add_argument("--integrator", choices=("rk4", "solve_ivp"), default="rk4")
-    run.add_argument("--case", default="section7",
+    run.add_argument("--case", default=None,
                      help="a registered case (smcosim cases): section7 (default, the PUMA-560), "
                           "panda, or one a package adds")
+    run.add_argument("--robot", default=None, metavar="URDF",
+                     help="a robot of one's own (with --task; docs/own_robot.md)")
+    run.add_argument("--task", default=None, metavar="TOML",
+                     help="the task file placing the Section 7 task for --robot")
     bar = run.add_mutually_exclusive_group()
     bar.add_argument("--progress", dest="progress", action="store_const", const=True,
                      default=None, help="progress bar on stderr even when it is not a terminal")

@@ -256,7 +256,8 @@ def test_the_simulators_modules_import_each_other_without_a_cycle():
 #: The rooms of docs/architecture.md, most specific first (a module is in the first that
 #: prefixes its name). ``blocks`` is the framework core (core, checks, cache, compiled,
 #: symbolic) and the package facade that re-exports the library.
-ROOMS = ("diagrams.cases.section7", "diagrams.cases.panda", "diagrams.cases", "diagrams.fig1",
+ROOMS = ("diagrams.cases.section7", "diagrams.cases.panda", "diagrams.cases.robot",
+         "diagrams.cases", "diagrams.fig1",
          "diagrams.cli", "diagrams.compiled", "diagrams.export", "diagrams", "blocks.library",
          "blocks.robot", "blocks.constraints", "blocks.scheme", "blocks", "fmus")
 
@@ -278,8 +279,10 @@ ALLOWED = {
                                 "diagrams.fig1", "fmus"},
     "diagrams.cases.panda": {"blocks", "blocks.constraints", "blocks.robot", "blocks.scheme",
                              "diagrams", "diagrams.fig1", "fmus"},
+    "diagrams.cases.robot": {"blocks", "blocks.constraints", "blocks.robot", "diagrams",
+                             "diagrams.fig1"},
     "diagrams.cli": {"diagrams", "diagrams.export", "diagrams.fig1", "diagrams.cases.section7",
-                     "diagrams.cases.panda", "fmus"},
+                     "diagrams.cases.panda", "diagrams.cases.robot", "fmus"},
     "fmus": {"blocks", "blocks.robot"},
 }
 

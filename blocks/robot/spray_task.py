@@ -59,7 +59,8 @@ class SprayTask:
         Distance (m) from the wrist to the tracked point along the gun axis (PUMA: nozzle
         distance 0.2 + stand-off ``d_S`` 0.25 = 0.45, Section 7.3 (ix)).
     wrist_to_nozzle : float
-        Distance (m) from the wrist to the spray-gun nozzle (PUMA: 0.2).
+        Distance (m) from the wrist to the spray-gun nozzle along the gun axis (PUMA: 0.2 =
+        0.056 flange + 0.144 tool; Panda 0.251), the last end-point of eqs (36)-(37).
     q_held : float
         The value the last joint is held at (rad).
     beta_eps : float
@@ -74,6 +75,9 @@ class SprayTask:
     endpoint_frames : sequence of int, optional
         The frames (1-based, any of 1 .. chain.n) whose origins are the first end-points;
         default ``1 .. chain.n − 2`` (the PUMA's ``o1 .. o4``).
+    direction : {1, -1}
+        The gun points along ``direction`` times the last joint's axis (−1 for a robot whose
+        flange axis is declared pointing back into the arm, e.g. ``axis xyz="-1 0 0"``).
 
     Attributes
     ----------
@@ -115,6 +119,7 @@ class SprayTask:
         native: bool | None = None,
         p5_offset: float = 0.0,
         endpoint_frames: Sequence[int] | None = None,
+        direction: int = 1,
     ) -> None:
         self._check(chain, tool_to_point, wrist_to_nozzle, beta_eps)
         self.chain = chain
@@ -138,7 +143,11 @@ class SprayTask:
         frames = chain.frames(ca.vertcat(self.q, self.q_held))
         last = chain.links[-1]
         wrist = _point(frames[-2], last.joint_point)  # the last joint's point on its axis
-        self.tool_axis = _rotate(frames[-2][:3, :3], last.joint_axis)
+        if direction not in (1, -1):
+            raise ParameterError(f"SprayTask: parameter 'direction' must be 1 or -1, got "
+                                 f"{direction!r}")
+        self.direction = direction
+        self.tool_axis = direction * _rotate(frames[-2][:3, :3], last.joint_axis)
         self.p = wrist + self.tool_to_point * self.tool_axis
         self.J = ca.jacobian(self.p, self.q)
         nozzle = wrist + self.wrist_to_nozzle * self.tool_axis

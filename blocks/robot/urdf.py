@@ -46,7 +46,7 @@ from ..core import ParameterError
 from .chain import GRAVITY, SerialChain
 from .links import JointLink, homogeneous, rpy_matrix
 
-__all__ = ["URDFPlaceholderWarning", "read_urdf"]
+__all__ = ["URDFPlaceholderWarning", "joint_child_link", "read_urdf"]
 
 _MOVABLE = ("revolute", "continuous", "prismatic")
 
@@ -272,6 +272,18 @@ def _limits(where: str, j: _Joint) -> dict[str, Any]:
         raise ParameterError(f"{where}: <dynamics damping friction> must be >= 0")
     out.update(B=damping, Tc=(fric, -fric))
     return out
+
+
+def joint_child_link(source: str | Path, joint: str) -> str:
+    """The child link of the joint named ``joint`` (to cut a chain at that joint: its
+    ``tip``); a `ParameterError` listing the movable joints when there is none of that name."""
+    root, label = _load(source)
+    _, joints = _parse(root, label)
+    for j in joints:
+        if j.name == joint:
+            return j.child
+    movable = [j.name for j in joints if j.type != "fixed"]
+    raise ParameterError(f"URDF {label!r}: no joint {joint!r}; its movable joints: {movable}")
 
 
 class URDFPlaceholderWarning(UserWarning):

@@ -59,8 +59,10 @@ class PandaParams(SchemeParams):
     e_p0 : the paper's values (Section 7.3).
     shift : the flower's (and the canvas planes') offset from eq (40), m.
     z_c, z_d : canvas planes c, d of eqs (34)-(35), moved by ``shift[2]``.
-    wrist_to_nozzle : frame-7 origin to nozzle: flange 0.107 + tool 0.144, m.
-    p5_offset : the end-point before the nozzle: the flange (0.107 m from frame 7).
+    wrist_to_nozzle : wrist (the frame-7 origin, joint 7's point on its axis) to the nozzle
+        along the gun axis: flange 0.107 + tool 0.144, m (`blocks.robot.SprayTask`).
+    p5_offset : the end-point before the nozzle, from the wrist along the gun axis: the
+        flange, 0.107 m (docs/own_robot.md, "The tool").
     qdot_max : the URDF velocity limits of joints 1-6 (eq 12), rad/s.
     q_mid, dq_max : mid position and range of joints 1-6 from the URDF limits (eq 38).
     q0 : initial joints 1-6 (joint 7 held at 0), rad.

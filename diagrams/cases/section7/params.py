@@ -59,9 +59,11 @@ class Section7Params(SchemeParams):
     alpha_SA, pdot_max, qdot_max, lam_dot_d : SAA (v).
     alpha_PC, u_SMp : PCA filter cutoff and switching amplitude (vi).
     alpha_RR, u_SMb : RRS filter cutoff and switching amplitude (vii).
-    wrist_to_nozzle, standoff : tool geometry (ix): 0.056 flange + 0.144 tool; d_S.
+    wrist_to_nozzle, standoff : tool geometry (ix), along the tool axis: wrist centre
+        (o4 = o5 = o6) to the nozzle, 0.056 flange + 0.144 tool; nozzle to p, d_S.
     p5_offset : where p_5 of eqs (36)-(37) sits on the tool axis from the wrist centre
-        (0: the DH origin o5 = o4; footnote 7 suggests a point towards p_6).
+        (0: the DH origin o5 = o4; footnote 7 suggests a point towards p_6;
+        docs/own_robot.md, "The tool").
     y_a, y_b, z_c, z_d : canvas planes (x).
     y_e, y_f, beta_max : side planes and tool angle limit (xi).
     q_mid, dq_max : joint limits (xii).
