@@ -41,7 +41,7 @@ def test_the_layout_is_read_from_any_case_that_has_it():
     p = PandaParams()
     lay = SprayLayout.of(p, 6)
     assert (lay.y_a, lay.z_d, lay.beta_max) == (p.y_a, p.z_d, p.beta_max)
-    assert lay.q_mid == tuple(p.q_mid) and lay.dq_max == tuple(p.dq_max)
+    assert lay.q_mid == list(p.q_mid) and lay.dq_max == list(p.dq_max)
     with pytest.raises(ParameterError, match="'q_mid' must be 5 finite values"):
         SprayLayout.of(p, 5)
     sp = SprayParams(**{k: getattr(p, k) for k in SCHEME}, y_a=p.y_a, y_b=p.y_b, z_c=p.z_c,

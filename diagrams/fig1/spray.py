@@ -19,14 +19,14 @@ from blocks import ParameterError
 
 from .params import SchemeParams, check_number, check_values
 
-__all__ = ["SprayLayout", "SprayParams", "check_spray_task"]
+__all__ = ["SprayFields", "SprayLayout", "SprayParams", "check_spray_task"]
 
 #: What a task must have for the spray figures (`blocks.robot.SprayTask` has them).
 TASK_ATTRIBUTES = ("endpoints", "beta", "q", "chain")
 
 
-@dataclass(frozen=True)
-class SprayLayout:
+@dataclass(kw_only=True)
+class SprayFields:
     """The geometry the spray-task figures draw (units: m, rad).
 
     Attributes
@@ -44,14 +44,19 @@ class SprayLayout:
     y_e: float
     y_f: float
     beta_max: float
-    q_mid: tuple[float, ...]
-    dq_max: tuple[float, ...]
+    q_mid: list[float]
+    dq_max: list[float]
+
+
+@dataclass(kw_only=True)
+class SprayLayout(SprayFields):
+    """`SprayFields` read and checked from a case's parameters (`of`)."""
 
     @classmethod
     def of(cls, params: Any, n: int) -> SprayLayout:
         """The layout of a case's parameters (``n`` task joints); a `ParameterError` naming
         every missing or bad field."""
-        names = [f.name for f in fields(cls)]
+        names = [f.name for f in fields(SprayFields)]
         where = type(params).__name__
         missing = [k for k in names if not hasattr(params, k)]
         if missing:
@@ -68,7 +73,7 @@ class SprayLayout:
             if arr.shape != (n,) or not np.isfinite(arr).all():
                 raise ParameterError(f"{where}: {k!r} must be {n} finite values (one per task "
                                      f"joint), got {getattr(params, k)!r}")
-            vectors[k] = tuple(float(v) for v in arr)
+            vectors[k] = [float(v) for v in arr]
         if not min(vectors["dq_max"]) > 0:
             raise ParameterError(f"{where}: 'dq_max' must be > 0, got {params.dq_max!r}")
         return cls(**scalars, **vectors)
@@ -84,23 +89,8 @@ def check_spray_task(task: Any) -> None:
 
 
 @dataclass(kw_only=True)
-class SprayParams(SchemeParams):
-    """`SchemeParams` plus the spray geometry of `SprayLayout` (keyword-only, no defaults).
-
-    Attributes (besides those of `SchemeParams`)
-    --------------------------------------------
-    y_a, y_b, z_c, z_d, y_e, y_f, beta_max, q_mid, dq_max : see `SprayLayout`.
-    """
-
-    y_a: float
-    y_b: float
-    z_c: float
-    z_d: float
-    y_e: float
-    y_f: float
-    beta_max: float
-    q_mid: list[float]
-    dq_max: list[float]
+class SprayParams(SchemeParams, SprayFields):
+    """`SchemeParams` plus the spray geometry of `SprayFields` (keyword-only, no defaults)."""
 
     def validate(self, n: int | None = None) -> SprayParams:
         """`SchemeParams.validate`, and the layout (`SprayLayout.of`) when ``n`` is known."""
