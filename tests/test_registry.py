@@ -131,3 +131,14 @@ def test_register_and_sweep_targets_of_a_case():
         resolve("case:section7:nope")
     with pytest.raises(UnknownCaseError, match="exists already"):
         registry.register(Case("panda", "again", run=print))
+
+
+def test_export_fmu_takes_the_diagram_of_the_named_case(tmp_path, capsys):
+    from diagrams import cli
+
+    assert cli.main(["export-fmu", "--case", "panda", "--out", str(tmp_path / "p.fmu")]) == 2
+    assert "case 'panda' has no 'export'" in capsys.readouterr().err
+    assert cli.main(["export-fmu", "--case", "nope", "--out", str(tmp_path / "p.fmu")]) == 2
+    assert "no case 'nope'" in capsys.readouterr().err
+    assert not (tmp_path / "p.fmu").exists()
+    assert registry.case("section7").export == "diagrams.cases.section7.export:controller"
