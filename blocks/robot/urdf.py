@@ -263,7 +263,7 @@ def _limits(where: str, j: _Joint) -> dict[str, Any]:
     for attr, key in (("velocity", "qd_max"), ("effort", "tau_max")):
         v = _number(where + " <limit>", el, attr, None)
         if v is not None and v < 0:
-            raise ParameterError(f"{where}: <limit {attr}> must be >= 0, got {v!r}")
+            raise ParameterError(f"{where}: <limit {attr}> must be > 0 (or 0: unknown), got {v!r}")
         out[key] = v if v else None  # 0 is how many URDF files write "unknown"
     dyn = j.element.find("dynamics")
     damping = _number(where + " <dynamics>", dyn, "damping", 0.0)
