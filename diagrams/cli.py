@@ -341,6 +341,11 @@ def _guarded(call: Any, cmd: str, debug: bool) -> int:
             if not debug:
                 warnings.showwarning = show
             return call()
+    except KeyboardInterrupt:  # the run itself answers its own (partial results, exit 130)
+        if debug:
+            raise
+        sys.stderr.write(f"smcosim {cmd}: interrupted while starting; nothing was written\n")
+        return 130
     except Exception as exc:
         if debug:
             raise

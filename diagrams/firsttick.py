@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .context import Context
-from .errors import DiagramError, NonFiniteValueError
+from .errors import DiagramError, NonFiniteValueError, OutputShapeError
 from .failures import RunState
 from .logs import check_output_value
 from .plan import Plan
@@ -43,10 +43,26 @@ def first_tick(plan: Plan, r: RunState) -> None:
         if e.bi in log.refs:
             log.refs[e.bi][0] = y
             log.counts[e.bi] = 1
+    for e in ctx.derivs:  # one derivative per state, checked once (RK4 would broadcast it)
+        r.entry = (e, "derivative")
+        sl = ctx.cslices[e.bi]
+        _check_derivative(e, e.der(0.0, ctx.X[sl], e.get(vals)), sl.stop - sl.start)
     for e in upds:
         r.entry = (e, "update")
         states[e.bi] = e.upd(0.0, states[e.bi], e.get(vals))
     r.entry = None
+
+
+def _check_derivative(e: Entry, d: Any, n: int) -> None:
+    """`OutputShapeError` naming the block unless ``d`` holds one real number per state."""
+    shape = np.shape(d)
+    if shape != (n,) and not (n == 1 and np.size(d) == 1):
+        raise OutputShapeError(f"block {e.label()} derivative() at t=0 s returned shape {shape} "
+                               f"for its {n} continuous state(s); return {n} values (shape "
+                               f"({n},))", e.name, 0.0, {}, None)
+    if np.asarray(d).dtype.kind not in "fiu":
+        raise OutputShapeError(f"block {e.label()} derivative() at t=0 s returned dtype "
+                               f"{np.asarray(d).dtype}, not real numbers", e.name, 0.0, {}, None)
 
 
 def _checked_outputs(plan: Plan, e: Entry, y: Any) -> tuple[np.ndarray, ...]:

@@ -110,24 +110,39 @@ class Log:
 
     def move(self) -> list[tuple[int, int, int]]:
         """Copy the references logged since the last call into the buffers, then drop them;
-        raise `OutputShapeError` at a malformed sample (the samples before it are kept)."""
-        moved = []
+        raise `OutputShapeError` at a malformed sample. Every block's samples before the
+        time of the first malformed one are kept (the blocks downstream of it included)."""
+        moved, first, done = [], None, []
         for bi, slots in self.slots.items():
             c0, c = self.moved[bi], self.counts[bi]
             if c == c0:
                 continue
-            good, first = c, None
+            good = c
             for s, j in slots:
                 arr, err = self._batch(s, j, c0, c)
                 self.bufs[s][c0:c0 + len(arr)] = arr
                 if err is not None and c0 + len(arr) < good:
-                    good, first = c0 + len(arr), err
+                    good = c0 + len(arr)
+                    if first is None or err.time < first.time:
+                        first = err
                 moved.append((s, c0, c0 + len(arr)))
             self.moved[bi] = good
-            if first is not None:
-                raise first
+            done.append((bi, c0, c))
+        if first is not None:  # the references stay: a later move redoes the same cut
+            self._cut_at(first.time)
+            raise first
+        for bi, c0, c in done:
             self.refs[bi][c0:c] = [None] * (c - c0)
         return moved
+
+    def _cut_at(self, t: float) -> None:
+        """Keep every block's samples before time ``t`` only (a malformed sample there)."""
+        base = self.plan.base
+        k = round(t * base.denominator / base.numerator)
+        for bi in self.slots:
+            stride = self.plan.entries[bi].stride
+            n = first_firing(stride, k) - first_firing(stride, self.k0)
+            self.moved[bi] = max(0, min(self.moved[bi], n))
 
     def check_finite(self) -> None:
         """Move the new references into the buffers; raise `NonFiniteValueError` at the

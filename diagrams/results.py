@@ -25,6 +25,8 @@ from typing import Any
 
 import numpy as np
 
+from .outfolder import umask_mode
+
 __all__ = ["FORMAT", "FORMAT_VERSION", "Results", "ResultsFormatError", "jsonable"]
 
 FORMAT = "smcosim-results"
@@ -118,7 +120,11 @@ class Results:
         return self._strides[self._leaf(name)]
 
     def at(self, name: str, t: float) -> np.ndarray:
-        """The held value of ``name`` at time ``t`` (last sample at or before t)."""
+        """The held value of ``name`` at time ``t`` (last sample at or before t); a ``t`` that
+        is not a finite number (NaN, inf, a bool, a string) is refused (`ValueError`)."""
+        if isinstance(t, (bool, np.bool_)) or not isinstance(t, (int, float, np.number)) \
+                or not np.isfinite(t):
+            raise ValueError(f"Results.at({name!r}, {t!r}): t must be a finite time, s")
         tt = self.time(name)
         i = int(np.searchsorted(tt, t + 1e-12, side="right")) - 1
         if i < 0:
@@ -154,6 +160,7 @@ class Results:
         try:
             with os.fdopen(fd, "wb") as f:
                 np.savez_compressed(f, __head__=np.array(text), **arrays)
+            os.chmod(tmp, umask_mode(0o666))  # mkstemp's 0o600 is not what the user set
             os.replace(tmp, path)
         except BaseException:
             Path(tmp).unlink(missing_ok=True)
@@ -176,6 +183,12 @@ class Results:
         path = Path(path)
         if not path.is_file():
             raise FileNotFoundError(f"no results file {str(path)!r}")
+        with open(path, "rb") as f:
+            magic = f.read(4)
+        if magic != b"PK\x03\x04":  # np.load would take a text file for a pickle
+            raise ResultsFormatError(f"{path}: unreadable: not a results file (an .npz zip "
+                                     f"archive): it starts with {magic!r}" if magic else
+                                     f"{path}: unreadable: an empty file")
         try:
             with np.load(path, allow_pickle=False) as z:
                 files = set(z.files)
@@ -187,6 +200,9 @@ class Results:
         except (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, KeyError) as exc:
             if isinstance(exc, (ResultsFormatError, FileNotFoundError)):
                 raise
+            if "pickle" in str(exc):  # never advise unpickling a file one did not make
+                raise ResultsFormatError(f"{path}: holds pickled (object) data, which results "
+                                         "files never do; not loaded") from None
             raise ResultsFormatError(f"{path}: unreadable ({type(exc).__name__}: {exc}); "
                                      "truncated or corrupted") from exc
         _check_schema(path, head, signals, files)

@@ -93,10 +93,21 @@ def exact_gcd(periods: list[Fraction]) -> Fraction:
 
 
 def base_tick(flat: FlatDiagram, dt: Any, diagram: str) -> Fraction:
-    """The base tick: the exact GCD of every block's period (and of ``dt`` if given)."""
+    """The base tick: the exact GCD of every block's period, or ``dt`` if given (which must
+    then divide every period: else `DiagramError` naming the blocks it does not divide)."""
     periods = [b.period for b in flat.blocks.values() if b.period is not None]
     if dt is not None:
-        periods.append(as_period(dt, "Simulator dt"))
+        tick = as_period(dt, "Simulator dt")
+        off = sorted(name for name, b in flat.blocks.items()
+                     if b.period is not None and (b.period / tick).denominator != 1)
+        if off:
+            more = f" and {len(off) - 3} more" if len(off) > 3 else ""
+            raise DiagramError(
+                f"{diagram}: Simulator dt={float(tick):.9g} s does not divide the period of "
+                f"block(s) {', '.join(repr(n) for n in off[:3])}{more} "
+                f"({float(flat.blocks[off[0]].period):.9g} s); give a dt that divides every "
+                f"period (e.g. {float(exact_gcd(periods)):.9g} s) or none")
+        periods.append(tick)
     if not periods:
         raise DiagramError(f"{diagram}: no discrete block sets a period; give Simulator(dt=...)")
     return exact_gcd(periods)

@@ -247,7 +247,8 @@ class Simulator:
         return res
 
     def _last_tick(self, t_end: Any) -> int:
-        if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end >= 0):
+        if isinstance(t_end, (bool, np.bool_)) or not (
+                isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end >= 0):
             raise ValueError(f"t_end must be a finite time >= 0, got {t_end!r}")
         return int(Fraction(t_end).limit_denominator(10**12) / self.plan.base)
 

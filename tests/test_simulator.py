@@ -176,7 +176,9 @@ def test_base_tick_is_exact_gcd():
     res = sim.run(0.003)  # 31 ticks
     assert np.array_equal(res.time("a.y"), np.arange(11) * 3 / 10000)
     assert np.array_equal(res.time("b.y"), np.arange(7) * 5 / 10000)
-    assert Simulator(d, dt="0.00004").base == Fraction(1, 50000)  # dt joins the GCD
+    assert Simulator(d, dt="0.00005").base == Fraction(1, 20000)  # a dt dividing every period
+    with pytest.raises(DiagramError, match="does not divide the period"):
+        Simulator(d, dt="0.00004")  # 0.0003 / 0.00004 = 7.5
 
 
 def test_tick_times_never_drift():

@@ -20,7 +20,8 @@ class Constant(Block):
     Parameters
     ----------
     value : array_like
-        The constant (flattened; its size is the output's).
+        The constant; the output has its shape (a scalar gives shape (1,), a matrix stays a
+        matrix).
     period : optional, keyword-only
         Sample period, s; None (default) makes it a continuous source.
     """
@@ -30,7 +31,8 @@ class Constant(Block):
 
     def __init__(self, value: Any, *, period: Any = None) -> None:
         super().__init__(period=period)
-        self.value = check_array("Constant", "value", value).reshape(-1)
+        value = check_array("Constant", "value", value)
+        self.value = value.reshape(1) if value.ndim == 0 else value
         self.shape = self.value.shape
 
     def output(self, t: float, x: None, u: list[np.ndarray]) -> np.ndarray:
