@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import signal
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -134,3 +135,25 @@ def sigint_default() -> None:
     inherits SIGINT ignored, and Python then installs no KeyboardInterrupt handler; restore
     the default so the test's SIGINT reaches the child as a user's would."""
     signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def one_line(err: str) -> str:
+    """The single line a command wrote on stderr (no traceback)."""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err, err
+    return lines[0]
+
+
+def leftovers(folder: Path) -> list[str]:
+    """Hidden staging folders (``.tmp``, ``.old``) left in ``folder``."""
+    return sorted(p.name for p in folder.iterdir() if p.name.endswith((".tmp", ".old")))
+
+
+@pytest.fixture
+def no_run(monkeypatch):
+    """Make sure a refused ``smcosim run`` never starts the case study."""
+    import diagrams.cases.section7.run as section7_run
+
+    def refuse(*a, **k):
+        raise AssertionError("the case study was started")
+    monkeypatch.setattr(section7_run, "run_case_study", refuse)

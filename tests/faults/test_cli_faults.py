@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import build_reference, sigint_default
+from conftest import build_reference, leftovers, one_line, sigint_default
 
 import diagrams.cases.section7.run as section7_run
 from diagrams import SimulationError, Simulator
@@ -28,24 +28,6 @@ def smcosim(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     return subprocess.run([sys.executable, "-m", "diagrams.cli", *args], cwd=ROOT, env=env,
                           capture_output=True, text=True, timeout=timeout)
-
-
-@pytest.fixture
-def no_run(monkeypatch):
-    """Make sure a refused command never starts the case study."""
-    def refuse(*a, **k):
-        raise AssertionError("the case study was started")
-    monkeypatch.setattr(section7_run, "run_case_study", refuse)
-
-
-def one_line(err: str) -> str:
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and "Traceback" not in err, err
-    return lines[0]
-
-
-def leftovers(folder: Path) -> list[str]:
-    return sorted(p.name for p in folder.iterdir() if p.name.endswith((".tmp", ".old")))
 
 
 # ----------------------------------------------------------------------------- --out refused

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import build_reference
+from conftest import build_reference, leftovers, one_line
 
 import diagrams.cases.section7.run as section7_run
 import diagrams.outfolder as outfolder
@@ -51,16 +51,6 @@ class ThreeForTwo(Block):
 
     def derivative(self, t, x, u):
         return np.ones(3)
-
-
-def one_line(err: str) -> str:
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and "Traceback" not in err, err
-    return lines[0]
-
-
-def hidden(folder: Path) -> list[str]:
-    return sorted(p.name for p in folder.iterdir() if p.name.endswith((".tmp", ".old")))
 
 
 # ----------------------------------------------------------------------------- the simulator
@@ -138,13 +128,6 @@ def test_loading_a_text_file_never_advises_unpickling(tmp_path):
 
 
 # ----------------------------------------------------------------------------- the command
-@pytest.fixture
-def no_run(monkeypatch):
-    def refuse(*a, **k):
-        raise AssertionError("the case study was started")
-    monkeypatch.setattr(section7_run, "run_case_study", refuse)
-
-
 def test_out_on_a_mount_point_is_refused_before_the_run(no_run, capsys):
     assert os.path.ismount("/proc")
     before = sorted(os.listdir("/"))
@@ -154,7 +137,7 @@ def test_out_on_a_mount_point_is_refused_before_the_run(no_run, capsys):
     assert sorted(os.listdir("/")) == before  # no hidden staging folder beside it
 
 
-def test_a_failed_replacement_puts_the_old_out_back_and_leaves_nothing_hidden(
+def test_a_failed_replacement_puts_the_old_out_back_and_leaves_nothing_leftovers(
         monkeypatch, tmp_path, capsys):
     out = tmp_path / "out"
     out.mkdir()
@@ -174,7 +157,7 @@ def test_a_failed_replacement_puts_the_old_out_back_and_leaves_nothing_hidden(
     assert main(["run", "--out", str(out)]) == 2
     line = one_line(capsys.readouterr().err)
     assert "cannot be replaced (Device or resource busy); left as it was" in line
-    assert (out / "summary.json").read_text() == "old" and hidden(tmp_path) == []
+    assert (out / "summary.json").read_text() == "old" and leftovers(tmp_path) == []
     assert (tmp_path / "out.partial" / "summary.json").read_text() == "new"
     assert str(tmp_path / "out.partial") in line
 
