@@ -381,6 +381,12 @@ class Block:
             f"{kind}s: {[p.name for p in ports]}"
         )
 
+    def unconnected_input(self, port: str) -> np.ndarray | None:
+        """What input ``port`` holds when a diagram leaves it unconnected: None (the
+        default) makes it an error (`diagrams.UnconnectedInputError`); an FMU block gives its
+        variables' start values, as FMI masters use them (`diagrams.wiring`)."""
+        return None
+
     def input_port(self, name: str) -> Input:
         """The input declaration named ``name`` (KeyError naming the choices otherwise)."""
         return self._port("input", self.inputs, name)

@@ -1,4 +1,8 @@
-"""Composing blocks: Diagram (wiring and validation), the multirate Simulator, Results."""
+"""Composing blocks: Diagram (wiring and validation), the multirate Simulator, Results;
+`from_ssp` reads an SSP package into a Diagram of FMU blocks (`diagrams.ssp`)."""
+
+from os import PathLike
+from typing import Any
 
 from .diagram import Diagram, FlatDiagram, LeafPort
 from .errors import (
@@ -14,6 +18,7 @@ from .errors import (
     SimulationError,
     SimulationInterrupted,
     UnconnectedInputError,
+    UnconnectedInputWarning,
     UnknownPortError,
 )
 from .plan import Plan
@@ -42,5 +47,15 @@ __all__ = [
     "Simulator",
     "SimulatorProtocol",
     "UnconnectedInputError",
+    "UnconnectedInputWarning",
     "UnknownPortError",
+    "from_ssp",
 ]
+
+
+def from_ssp(path: str | PathLike, **options: Any) -> Diagram:
+    """The system of an SSP package as a Diagram of `fmus.FMUBlock`s:
+    `diagrams.ssp.from_ssp` (imported on first use: it needs the FMU support)."""
+    from .ssp import from_ssp as read
+
+    return read(path, **options)

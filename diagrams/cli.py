@@ -22,6 +22,9 @@
     (`diagrams.export`); by default the Section 7 controller (everything of Fig. 1 but the
     robot) with the communication step T_s; ``--case NAME``: that case's exported diagram.
 
+``smcosim export-ssp --out PATH [--case section7]``
+    Writes an SSP 1.0 package of the case's loop of FMUs (`diagrams.ssp.cli`).
+
 ``smcosim compare --out DIR [--case section7] [--variants fixed,adaptive,qp]``
     Runs the case three ways (the paper's fixed switching gains, adaptive gains, a QP in place
     of the PCA and RRS; `diagrams.fig1.compare`) and writes ``comparison.json``,
@@ -275,6 +278,8 @@ def _parser() -> argparse.ArgumentParser:
     sub.add_parser("export-fmu", add_help=False,
                    help="export a diagram (default: the Section 7 controller) as an FMU "
                         "(--out PATH; --help for options)")
+    sub.add_parser("export-ssp", add_help=False,
+                   help="write an SSP package of a case's loop of FMUs (--out PATH; --help)")
     return parser
 
 
@@ -306,8 +311,14 @@ def _export_fmu(argv: list[str]) -> int:
     return int(main_export_fmu(argv, default) or 0)
 
 
+def _export_ssp(argv: list[str]) -> int:
+    from diagrams.ssp.cli import main_export_ssp
+
+    return int(main_export_ssp(argv) or 0)
+
+
 #: Commands whose options their own parser reads (everything after the command's name).
-_PASSTHROUGH = {"build-fmu": _build_fmu, "export-fmu": _export_fmu}
+_PASSTHROUGH = {"build-fmu": _build_fmu, "export-fmu": _export_fmu, "export-ssp": _export_ssp}
 
 
 def main(argv: list[str] | None = None) -> int:

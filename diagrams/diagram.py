@@ -25,9 +25,9 @@ from .errors import (
     DiagramError,
     MultipleDriversError,
     ShapeMismatchError,
-    UnconnectedInputError,
     UnknownPortError,
 )
+from .wiring import hold_start_values
 
 __all__ = ["Diagram", "FlatDiagram", "LeafPort"]
 
@@ -98,6 +98,9 @@ class Diagram:
         self._connections: list[tuple[str, str]] = []
         self._in_exports: dict[str, list[str]] = {}
         self._out_exports: dict[str, str] = {}
+        #: Refuse unconnected inputs that would hold their start values (docs/fmu.md).
+        self.strict_wiring = False
+        self._held_reported: set[LeafPort] = set()
 
     # -- building ---------------------------------------------------------------------------
     def add(self, block: Block | Diagram | None = None, name: str | None = None,
@@ -327,16 +330,14 @@ class Diagram:
                     f"{names.output_name(drivers[dst])} and by {names.output_name(src)}"
                 )
             drivers[dst] = src
-        missing = [
-            names.input_name(LeafPort(full, p.name))
-            for full, blk in blocks.items()
-            for p in blk.inputs
-            if LeafPort(full, p.name) not in drivers
-        ]
-        if missing:
-            raise UnconnectedInputError(
-                f"{self.name}: unconnected input(s): {', '.join(missing)}"
-            )
+        missing = [LeafPort(full, p.name) for full, blk in blocks.items() for p in blk.inputs
+                   if LeafPort(full, p.name) not in drivers]
+        if missing:  # FMU inputs may hold their start values (`diagrams.wiring`)
+            for lp, (src, blk) in hold_start_values(self, blocks, missing,
+                                                    names.input_name).items():
+                blocks[src] = blk
+                blk.name = src
+                drivers[lp] = LeafPort(src, "y")
         order = _evaluation_order(self.name, blocks, drivers, names)
         return FlatDiagram(blocks, drivers, order, aliases, exposed)
 

@@ -11,6 +11,7 @@ __all__ = [
     "UnknownPortError",
     "ShapeMismatchError",
     "UnconnectedInputError",
+    "UnconnectedInputWarning",
     "MultipleDriversError",
     "AlgebraicLoopError",
     "PeriodError",
@@ -36,6 +37,11 @@ class UnknownPortError(DiagramError, KeyError):
 
 class ShapeMismatchError(DiagramError):
     """A connection between ports of different shapes (both ports named)."""
+
+
+class UnconnectedInputWarning(UserWarning):
+    """Inputs left unconnected that hold their start values (FMU inputs: every FMI master
+    uses an unconnected input's start value); ``Diagram.strict_wiring`` refuses them."""
 
 
 class UnconnectedInputError(DiagramError):

@@ -288,6 +288,29 @@ class FMUBlockBase(Block):
         """True while an FMU instance is live (between initial_state and finalize)."""
         return self._inst is not None
 
+    def unconnected_input(self, port: str) -> np.ndarray | None:
+        """The start values of input ``port``'s variables (``start=`` overrides first): what
+        an FMI master feeds an unconnected input (`diagrams.wiring`); None if one has none."""
+        given = {id(v): vals for v, vals in self._set_items}
+        b = next(b for b in self._in_bind if b.name == port)
+        out: list[float] = []
+        for v in b.variables:
+            vals = given.get(id(v))
+            if vals is None:
+                if v.start is None:
+                    return None
+                words = str(v.start).split()
+                vals = [{"true": 1.0, "false": 0.0}.get(w, None) for w in words]
+                vals = [float(w) if x is None else x for w, x in zip(words, vals, strict=True)]
+            out += [float(x) for x in vals]
+        return np.array(out * (b.size // len(out)) if len(out) < b.size else out)
+
+    def variable_ports(self, kind: str) -> dict[str, tuple[str, int]]:
+        """FMU variable name -> (port, element index) of every ``kind`` ("input" or
+        "output") port's variables (how an SSP's scalar connections reach the ports)."""
+        binds = {"input": self._in_bind, "output": self._out_bind}[kind]
+        return {v.name: (b.name, i) for b in binds for i, v in enumerate(b.variables)}
+
     @property
     def log(self) -> list[str]:
         """The live instance's log messages (empty when none)."""

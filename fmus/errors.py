@@ -25,6 +25,7 @@ __all__ = [
     "FMUUnsupportedError",
     "FMUStatusError",
     "FMUBuildError",
+    "FMULogWarning",
 ]
 
 
@@ -123,3 +124,8 @@ class FMUBuildError(FMUError, RuntimeError):
 class FMUExportError(FMUBuildError):
     """A diagram cannot be exported as an FMU as asked (no exposed output, a communication
     step that is not a whole multiple of the base tick, a bad start value or parameter)."""
+
+
+class FMULogWarning(UserWarning):
+    """A message the FMU logged with status *warning* while its call returned OK (e.g. the
+    change of a status output of an exported controller: docs/fmu.md)."""

@@ -9,8 +9,10 @@ The value-reference layout is the one ``fmus/c/smc_fmi2_export.c`` implements: t
 from __future__ import annotations
 
 import json
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from xml.etree import ElementTree as ET
+
+from .plant_md import _BASE_UNITS
 
 __all__ = ["export_model_description", "export_tables"]
 
@@ -30,10 +32,26 @@ def _c_names(names: Sequence[str]) -> str:
     return "{" + ", ".join(json.dumps(n) for n in names or [""]) + "}"
 
 
+def _status_tables(names: dict[str, list[str]], status: Mapping[str, Mapping[int, str]]
+                   ) -> list[str]:
+    """The status outputs' value indices and the text of each of their codes (0..NCODES-1)."""
+    n_codes = max((max(codes) + 1 for codes in status.values() if codes), default=1)
+    index = [names["y"].index(n) for n in status]
+    texts = [status[n].get(c, "") for n in status for c in range(n_codes)]
+    return [f"#define SMC_NSTATUS {len(index)}", f"#define SMC_NSTATUS_1 {max(len(index), 1)}",
+            f"#define SMC_NCODES {n_codes}",
+            f"static const int smc_status_y[SMC_NSTATUS_1] = {_c_ints(index)};",
+            "static const char *const smc_status_text[SMC_NSTATUS_1 * SMC_NCODES] = "
+            f"{_c_names(texts or [''] * n_codes)};"]
+
+
 def export_tables(tr: object, guid: str, names: dict[str, list[str]],
-                  p_start: Sequence[float], feedthrough: bool = False) -> str:
+                  p_start: Sequence[float], feedthrough: bool = False,
+                  status: Mapping[str, Mapping[int, str]] | None = None) -> str:
     """``smc_export_model.h``: sizes, GUID, base tick, the tick-pattern table, the input
-    offsets in S, start values and variable names (``names``: ``"y"``, ``"u"``, ``"p"``)."""
+    offsets in S, start values and variable names (``names``: ``"y"``, ``"u"``, ``"p"``),
+    and the status outputs (``status``: output name -> {code: meaning}) whose changes the
+    wrapper logs."""
     ny, nu, npar = len(names["y"]), len(names["u"]), len(names["p"])
     n_pat = len(tr.functions)
     fns = ", ".join(f"smc_tick{p}" for p in range(n_pat))
@@ -54,6 +72,7 @@ def export_tables(tr: object, guid: str, names: dict[str, list[str]],
         f"static const char *const smc_y_names[SMC_NY] = {_c_names(names['y'])};",
         f"static const char *const smc_u_names[SMC_NU_1] = {_c_names(names['u'])};",
         f"static const char *const smc_p_names[SMC_NP_1] = {_c_names(names['p'])};",
+        *_status_tables(names, status or {}),
         "typedef int (*smc_tick_fn)(const casadi_real **, casadi_real **, casadi_int *, "
         "casadi_real *, int);",
         "typedef int (*smc_work_fn)(casadi_int *, casadi_int *, casadi_int *, casadi_int *);",
@@ -66,15 +85,20 @@ def export_tables(tr: object, guid: str, names: dict[str, list[str]],
 def export_model_description(model_identifier: str, guid: str, names: dict[str, list[str]],
                              u_start: Sequence[float], p_start: Sequence[float], *,
                              step: float, base: float, description: str = "",
-                             p_doc: Sequence[str] = (), feedthrough: bool = False) -> str:
+                             p_doc: Sequence[str] = (), feedthrough: bool = False,
+                             units: Mapping[str, Sequence[str]] | None = None) -> str:
     """The ``modelDescription.xml`` of an exported diagram (co-simulation only).
 
     Outputs are ``discrete`` (they change at communication points only) and depend on no
     input at the same point (empty ``dependencies``: see the C wrapper's header), or, with
     ``feedthrough``, on every input (the outputs at a communication point are computed from
     the inputs set there); inputs are ``continuous`` Reals with their start values; tunable
-    parameters are ``tunable``.
+    parameters are ``tunable``. ``units`` (``"y"``, ``"u"``: one FMI unit or "" per scalar)
+    gives each variable its ``unit``, defined in ``UnitDefinitions``.
     """
+    units = {k: list(units.get(k, [])) for k in ("y", "u")} if units else {"y": [], "u": []}
+    for k in ("y", "u"):
+        units[k] += [""] * (len(names[k]) - len(units[k]))
     root = ET.Element("fmiModelDescription", {
         "fmiVersion": "2.0", "modelName": model_identifier, "guid": guid,
         "description": description, "generationTool": _GENERATION_TOOL,
@@ -82,7 +106,15 @@ def export_model_description(model_identifier: str, guid: str, names: dict[str, 
     ET.SubElement(root, "CoSimulation", {
         "modelIdentifier": model_identifier, "canHandleVariableCommunicationStepSize": "true",
         "canGetAndSetFMUstate": "true", "canNotUseMemoryManagementFunctions": "false"})
+    used = sorted({u for k in ("y", "u") for u in units[k] if u})
+    if used:
+        ud = ET.SubElement(root, "UnitDefinitions")
+        for u in used:
+            ET.SubElement(ET.SubElement(ud, "Unit", {"name": u}), "BaseUnit",
+                          _BASE_UNITS.get(u, {}))
     cats = ET.SubElement(root, "LogCategories")
+    ET.SubElement(cats, "Category", {"name": "logStatusWarning",
+                                     "description": "warnings (a status output's change)"})
     ET.SubElement(cats, "Category", {"name": "logStatusError", "description": "errors"})
     ET.SubElement(cats, "Category", {"name": "logAll", "description": "all messages"})
     ET.SubElement(root, "DefaultExperiment", {"startTime": "0", "stepSize": repr(float(step))})
@@ -97,11 +129,15 @@ def export_model_description(model_identifier: str, guid: str, names: dict[str, 
         vr += 1
 
     tick = f"base tick {base:g} s"
-    for n in names["y"]:
-        var(n, {"causality": "output", "variability": "discrete", "initial": "calculated"}, {},
-            f"exposed output ({tick})")
-    for n, v in zip(names["u"], u_start, strict=True):
-        var(n, {"causality": "input", "variability": "continuous"}, {"start": repr(float(v))},
+    def unit(u: str) -> dict[str, str]:
+        return {"unit": u} if u else {}
+
+    for n, u in zip(names["y"], units["y"], strict=True):
+        var(n, {"causality": "output", "variability": "discrete", "initial": "calculated"},
+            unit(u), f"exposed output ({tick})")
+    for n, v, u in zip(names["u"], u_start, units["u"], strict=True):
+        var(n, {"causality": "input", "variability": "continuous"},
+            {"start": repr(float(v)), **unit(u)},
             "exposed input, held over each communication step")
     docs = list(p_doc) + [""] * (len(names["p"]) - len(p_doc))
     for n, v, d in zip(names["p"], p_start, docs, strict=True):

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import ctypes
 import warnings
+import weakref
 from collections import deque
 from collections.abc import Sequence
 from ctypes import POINTER, byref, c_double, c_uint, pointer
@@ -20,13 +21,15 @@ from typing import Any
 
 import numpy as np
 
-from .errors import FMUStatusError, FMUUnsupportedError
+from .errors import FMULogWarning, FMUStatusError, FMUUnsupportedError
 
 __all__ = ["FMUInstance", "STATUS_LABELS"]
 
 STATUS_LABELS = ("ok", "warning", "discard", "error", "fatal", "pending")
 
 _DOUBLE_P = POINTER(c_double)
+#: Live FMI 2 instances by instance name (`FMUInstance._log2`).
+_BY_NAME: weakref.WeakValueDictionary[str, FMUInstance] = weakref.WeakValueDictionary()
 
 
 def _label(status: int) -> str:
@@ -81,6 +84,7 @@ class FMUInstance:
         self.status_ok = True
         self.fatal = False
         self._warned = False
+        self._pending: list[str] = []
         self.fmu: Any = None
         self.time = 0.0
         iface = md.coSimulation if kind == "cs" else md.modelExchange
@@ -115,6 +119,7 @@ class FMUInstance:
                 self._callbacks = cb
                 cls = fmi2.FMU2Slave if kind == "cs" else fmi2.FMU2Model
                 self.fmu = cls(**args)
+                _BY_NAME[args["instanceName"]] = self
                 self.fmu.instantiate(callbacks=cb, loggingOn=debug_logging)
         except FMUStatusError:
             raise
@@ -126,10 +131,27 @@ class FMUInstance:
 
     # -- logging and status ------------------------------------------------------------------
     def _log2(self, env, instance_name, status, category, message) -> None:
-        self.log.append(f"[{_label(status).upper()}] {_text(category)}: {_text(message)}")
+        # fmpy's logger proxy keeps one callback for every FMI 2 instance (the last one
+        # given), so a message is routed by the instance name the FMU passes with it
+        target = _BY_NAME.get(_text(instance_name), self)
+        target._logged(status, category, message)
 
     def _log3(self, env, status, category, message) -> None:
-        self.log.append(f"[{_label(status).upper()}] {_text(category)}: {_text(message)}")
+        self._logged(status, category, message)
+
+    def _logged(self, status: int, category: Any, message: Any) -> None:
+        """Keep the message; one logged with status *warning* is issued as an
+        `FMULogWarning` after the call (a callback must not raise)."""
+        line = f"[{_label(status).upper()}] {_text(category)}: {_text(message)}"
+        self.log.append(line)
+        if status == 1:
+            self._pending.append(line)
+
+    def flush_warnings(self) -> None:
+        """Issue the warnings the FMU logged during the last calls (`FMULogWarning`)."""
+        pending, self._pending = self._pending, []
+        for line in pending:
+            warnings.warn(f"{self.label}: {line}", FMULogWarning, stacklevel=4)
 
     def error(self, function: str, time: float | None, what: str,
               inputs: dict | None = None, status: str = "") -> FMUStatusError:
@@ -155,7 +177,10 @@ class FMUInstance:
 
     def check(self, status: int, function: str, time: float | None,
               inputs: dict | None = None) -> None:
-        """Raise `FMUStatusError` for a status above warning (warn once for a warning)."""
+        """Raise `FMUStatusError` for a status above warning (warn once for a warning); issue
+        the warnings the FMU logged (`flush_warnings`)."""
+        if self._pending:
+            self.flush_warnings()
         if status == 0:
             return
         if status == 1:
@@ -276,7 +301,7 @@ class FMUInstance:
             st = call(self._c, refs.c_vrs, refs.nvr, refs.ptr, refs.n_values)
         else:
             st = call(self._c, refs.c_vrs, refs.nvr, refs.ptr)
-        if st:
+        if st or self._pending:
             self.check(st, f"fmi3{verb}Float64" if self.fmi3 else f"fmi2{verb}Real", time,
                        inputs_for_error() if callable(inputs_for_error) else None)
 
@@ -303,7 +328,7 @@ class FMUInstance:
         if self.fmi3:
             p = self._flag_ptrs
             st = self._do_step(self._c, t, h, True, p[0], p[1], p[2], p[3])
-            if st:
+            if st or self._pending:
                 self.check(st, "fmi3DoStep", t, ins() if callable(ins) else None)
             self.time = t + h
             if self._flags[1].value:
@@ -315,7 +340,7 @@ class FMUInstance:
                               lambda: self.fmu.getRealStatus(2), t)  # fmi2LastSuccessfulTime
             self.time = float(last)
             return float(last)
-        if st:
+        if st or self._pending:
             self.check(st, "fmi2DoStep", t, ins() if callable(ins) else None)
         self.time = t + h
         return None

@@ -29,6 +29,7 @@ _BASE_UNITS = {  # SI base-unit exponents of the units used above
     "m/s": {"m": "1", "s": "-1"},
     "m/s2": {"m": "1", "s": "-2"},
     "N": {"kg": "1", "m": "1", "s": "-2"},
+    "1": {},
 }
 
 

@@ -258,7 +258,8 @@ def test_the_simulators_modules_import_each_other_without_a_cycle():
 #: symbolic) and the package facade that re-exports the library.
 ROOMS = ("diagrams.cases.section7", "diagrams.cases.panda", "diagrams.cases.robot",
          "diagrams.cases", "diagrams.fig1",
-         "diagrams.cli", "diagrams.compiled", "diagrams.export", "diagrams", "blocks.library",
+         "diagrams.cli", "diagrams.compiled", "diagrams.export", "diagrams.ssp", "diagrams",
+         "blocks.library",
          "blocks.robot", "blocks.constraints", "blocks.scheme", "blocks", "fmus")
 
 #: What each room may import (besides itself). The picture must stay inside these rules.
@@ -268,11 +269,13 @@ ALLOWED = {
     "blocks.robot": {"blocks"},
     "blocks.constraints": {"blocks"},
     "blocks.scheme": {"blocks", "blocks.constraints", "blocks.robot"},
-    "diagrams": {"blocks"},
+    "diagrams": {"blocks", "diagrams.ssp"},  # the facade's from_ssp, imported on first use
     "diagrams.compiled": {"blocks", "diagrams"},
     "diagrams.export": {"blocks", "diagrams", "diagrams.compiled", "fmus"},
+    "diagrams.ssp": {"blocks", "blocks.library", "diagrams", "diagrams.export", "fmus"},
     "diagrams.fig1": {"blocks", "blocks.library", "blocks.constraints", "blocks.robot",
-                      "blocks.scheme", "diagrams", "diagrams.compiled", "fmus"},
+                      "blocks.scheme", "diagrams", "diagrams.compiled", "diagrams.export",
+                      "fmus"},
     "diagrams.cases": set(),
     "diagrams.cases.section7": {"blocks", "blocks.constraints", "blocks.robot",
                                 "blocks.scheme", "diagrams", "diagrams.compiled", "diagrams.export",
@@ -281,8 +284,9 @@ ALLOWED = {
                              "diagrams", "diagrams.fig1", "fmus"},
     "diagrams.cases.robot": {"blocks", "blocks.constraints", "blocks.robot", "diagrams",
                              "diagrams.fig1"},
-    "diagrams.cli": {"diagrams", "diagrams.export", "diagrams.fig1", "diagrams.cases.section7",
-                     "diagrams.cases.panda", "diagrams.cases.robot", "fmus"},
+    "diagrams.cli": {"diagrams", "diagrams.export", "diagrams.ssp", "diagrams.fig1",
+                     "diagrams.cases.section7", "diagrams.cases.panda", "diagrams.cases.robot",
+                     "fmus"},
     "fmus": {"blocks", "blocks.robot"},
 }
 

@@ -37,10 +37,9 @@ DOC = Path(__file__).resolve().parents[1] / "docs" / "compiled.md"
 
 @pytest.fixture(scope="module")
 def fmus_built(tmp_path_factory):
-    d, start, tunable = controller()
-    ctl = export_fmu(d, tmp_path_factory.mktemp("s7") / "controller.fmu", step=CONTROLLER_STEP,
-                     input_start=start,
-                     tunable=tunable)
+    spec = controller()
+    ctl = export_fmu(spec.diagram, tmp_path_factory.mktemp("s7") / "controller.fmu",
+                     step=CONTROLLER_STEP, **spec.options())
     return ctl, cached_plant_fmu(puma560())
 
 
@@ -68,7 +67,7 @@ def test_fmu_loop_reproduces_the_native_run_with_the_same_sampling(fmus_built):
     model = build_section7_controller()
     fmu = _run(_fmu_loop(fmus_built[0]))
     q0, _ = initial_state()
-    native = _run(controller_loop(model.diagram, RobotPlant(puma560(), q0=q0), q0,
+    native = _run(controller_loop(controller().diagram, RobotPlant(puma560(), q0=q0), q0,
                                   delay=CONTROLLER_STEP))
     a, b = LoopAnalysis(model, fmu).numbers(), LoopAnalysis(model, native).numbers()
     assert a["finished"] and b["finished"]
@@ -80,6 +79,23 @@ def test_fmu_loop_reproduces_the_native_run_with_the_same_sampling(fmus_built):
     # the numbers docs/compiled.md quotes for this run
     row = next(ln for ln in DOC.read_text().splitlines() if ln.startswith("| controller FMU"))
     assert float(re.findall(r"[\d.]+", row.split("|")[2])[0]) == a["t_finish"]
+    _check_status_outputs(fmu, native)
+
+
+def _check_status_outputs(fmu, native):
+    """The conditions the native run goes through, seen through the FMU's status outputs:
+    the same code at every tick (`BOUND_STATUS`), the bounds finite and equal where defined."""
+    for role in ("pc", "rr"):
+        st, ref = fmu[f"controller.status_{role}"][:, 0], native[f"controller.status_{role}"][:, 0]
+        assert np.array_equal(st, ref), role
+        b, b_ref = fmu[f"controller.bound_{role}"], native[f"controller.bound_{role}"]
+        assert np.isfinite(b).all() and np.isfinite(b_ref).all()
+        ok = st < 2
+        assert np.abs(b[ok] - b_ref[ok]).max() <= 1e-9 * max(np.abs(b_ref).max(), 1.0)
+        assert (b[~ok] == 0).all()
+    st = fmu["controller.status_rr"][:, 0]
+    assert (st == 1).sum() > 10  # the bound above the gain u_SMb
+    assert (st == 2).sum() > 10  # transversality fails
 
 
 def test_exported_controller_passes_fmpy_validate(fmus_built):

@@ -36,9 +36,9 @@ LAM_END = Section7Params().lam_end
 @pytest.fixture(scope="module")
 def fmus_built(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("servo")
-    d, start, tunable = algorithm()
-    alg = export_fmu(d, tmp / "algorithm.fmu", step=CONTROLLER_STEP, input_start=start,
-                     tunable=tunable, feedthrough=True)
+    spec = algorithm()
+    alg = export_fmu(spec.diagram, tmp / "algorithm.fmu", step=CONTROLLER_STEP,
+                     feedthrough=True, **spec.options())
     rob = export_fmu(servoed_robot(), tmp / "robot.fmu", step=CONTROLLER_STEP,
                      dt=CONTROLLER_STEP, feedthrough=True)
     return alg, rob

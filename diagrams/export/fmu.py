@@ -28,11 +28,12 @@ import shutil
 import sys
 import tempfile
 import uuid
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import casadi as ca
+import numpy as np
 
 from blocks.cache import fetch, key_of
 from blocks.compiled import cache_dir
@@ -52,6 +53,7 @@ from fmus.export_md import export_model_description, export_tables
 
 from ..diagram import Diagram
 from .trace import Traced, base_of, trace_export, variable_names
+from .units import scalar_units
 
 __all__ = ["export_fmu", "main_export_fmu"]
 
@@ -78,7 +80,9 @@ class _Sources:
     """Everything the FMU is built from, its GUID and its cache key."""
 
     def __init__(self, tr: Traced, model_identifier: str, description: str, step: float,
-                 cc: str | None, feedthrough: bool = False) -> None:
+                 cc: str | None, feedthrough: bool = False,
+                 status: Mapping[str, Mapping[int, str]] | None = None,
+                 units: Mapping[str, list[str]] | None = None) -> None:
         self.names = _names(tr)
         self.ticks_c = _ticks_c_source(tr)
         self.compiler = compiler_path(cc)
@@ -89,12 +93,16 @@ class _Sources:
                              repr(p_start),
                              repr(tr.s0.tolist()), repr(tr.pattern_of_tick),
                              repr(tr.input_offsets), str(tr.base), model_identifier,
-                             wrapper_text(EXPORT_SOURCE), str(feedthrough), length=40)
+                             wrapper_text(EXPORT_SOURCE), str(feedthrough),
+                             repr(sorted((n, sorted(c.items()))
+                                         for n, c in (status or {}).items())),
+                             length=40)
         self.guid = "{" + str(uuid.uuid5(_GUID_NAMESPACE, fingerprint)) + "}"
-        self.tables = export_tables(tr, self.guid, self.names, p_start, feedthrough)
+        self.tables = export_tables(tr, self.guid, self.names, p_start, feedthrough, status)
         self.xml = export_model_description(
             model_identifier, self.guid, self.names, tr.input_start, p_start, step=step,
-            base=float(tr.base), description=description, feedthrough=feedthrough)
+            base=float(tr.base), description=description, feedthrough=feedthrough,
+            units=units)
         from fmus.plant import compiler_identity
 
         cc_path, cc_version = compiler_identity(self.compiler)
@@ -132,7 +140,9 @@ def export_fmu(diagram: Diagram, path: str | os.PathLike, *, step: Any, dt: Any 
                model_identifier: str | None = None,
                description: str = "", cc: str | None = None,
                keep_build_dir: str | os.PathLike | None = None,
-               feedthrough: bool = False) -> Path:
+               feedthrough: bool = False,
+               status: Mapping[str, Mapping[int, str]] | None = None,
+               units: Mapping[str, str | Sequence[str]] | None = None) -> Path:
     """Export ``diagram`` (its exposed inputs and outputs) as an FMI 2.0 co-simulation FMU.
 
     Parameters
@@ -168,6 +178,16 @@ def export_fmu(diagram: Diagram, path: str | os.PathLike, *, step: Any, dt: Any 
         set there (``ModelStructure`` lists every input as a dependency), so a master that
         sets the inputs before reading the outputs (`fmus.FMUBlock` with
         ``feedthrough=True``) runs the diagram exactly (docs/compiled.md).
+    status : mapping, optional
+        Exposed scalar output name -> {code: meaning}: status outputs (codes 0, 1, ...; 0 is
+        "nothing to report"), e.g. those of `diagrams.export.status.add_bound_status`. Each
+        change of a code to a non-zero value at a communication point is logged through the
+        FMI logger as a warning (category ``logStatusWarning``) naming the output, the time
+        and the meaning; the step goes on.
+    units : mapping, optional
+        Exposed port name -> its unit (``"rad/s"``), or one per scalar: for the ports whose
+        inner port declares none (`diagrams.export.units`; declared units are read from the
+        port declarations). Each variable of ``modelDescription.xml`` gets its unit.
 
     Returns
     -------
@@ -178,7 +198,8 @@ def export_fmu(diagram: Diagram, path: str | os.PathLike, *, step: Any, dt: Any 
     ------
     FMUExportError
         No exposed output; a step that is not a whole multiple of the base tick (naming
-        both); a bad start value (naming the input).
+        both); a bad start value (naming the input); a status output that is not an exposed
+        scalar output, or codes that are not whole numbers >= 0.
     blocks.core.NotTraceableError
         A block without a symbolic form (named).
     FMUBuildError
@@ -193,8 +214,10 @@ def export_fmu(diagram: Diagram, path: str | os.PathLike, *, step: Any, dt: Any 
     if not (mid.isidentifier() and mid.isascii()):
         raise FMUExportError(f"export_fmu: model_identifier {mid!r} must be a C identifier")
     tr = trace_export(diagram, step, dt, input_start, tuple(tunable))
+    status = _checked_status(tr, status, diagram.name)
     src = _Sources(tr, mid, description or f"smcosim diagram {diagram.name!r}",
-                   float(tr.base * tr.step_ticks), cc, bool(feedthrough))
+                   float(tr.base * tr.step_ticks), cc, bool(feedthrough), status,
+                   _units(diagram, tr, units))
     keep = Path(keep_build_dir) if keep_build_dir is not None else None
     cached = fetch(cache_dir() / f"export_{mid}_{src.key}.fmu",
                    lambda part: src.build_into(part, keep), src.meta,
@@ -203,6 +226,34 @@ def export_fmu(diagram: Diagram, path: str | os.PathLike, *, step: Any, dt: Any 
         with tempfile.TemporaryDirectory() as tmp:  # cached: build the sources once more
             src.build_into(Path(tmp) / "unused.fmu", keep)
     return _copy_out(cached, path, mid)
+
+
+def _checked_status(tr: Traced, status: Mapping[str, Mapping[int, str]] | None,
+                    name: str) -> dict[str, dict[int, str]]:
+    """``status`` checked against the traced outputs (see `export_fmu`)."""
+    out = {}
+    for port, codes in dict(status or {}).items():
+        if tr.outputs.get(port) not in ((), (1,)):
+            raise FMUExportError(f"export_fmu({name!r}): status output {port!r} is not an "
+                                 f"exposed scalar output; outputs: {list(tr.outputs)}")
+        codes = dict(codes)
+        if not all(isinstance(c, int) and not isinstance(c, bool) and c >= 0 for c in codes):
+            raise FMUExportError(f"export_fmu({name!r}): the codes of status output {port!r} "
+                                 f"must be whole numbers >= 0, got {sorted(codes, key=str)}")
+        out[port] = {c: str(t) for c, t in codes.items()}
+    return out
+
+
+def _units(diagram: Diagram, tr: Traced, units: Mapping[str, Any] | None
+           ) -> dict[str, list[str]]:
+    """One FMI unit per output and input scalar (`diagrams.export.units.scalar_units`)."""
+    unknown = sorted(set(units or {}) - set(tr.outputs) - set(tr.inputs))
+    if unknown:
+        raise FMUExportError(f"export_fmu({diagram.name!r}): units names {unknown}, which are "
+                             f"not exposed ports; ports: {list(tr.outputs) + list(tr.inputs)}")
+    size = {n: int(np.prod(s)) if s else 1 for n, s in {**tr.outputs, **tr.inputs}.items()}
+    return {"y": scalar_units(diagram, "output", {n: size[n] for n in tr.outputs}, units),
+            "u": scalar_units(diagram, "input", {n: size[n] for n in tr.inputs}, units)}
 
 
 def _copy_out(cached: Path, path: str | os.PathLike, mid: str) -> Path:
@@ -220,10 +271,11 @@ def _copy_out(cached: Path, path: str | os.PathLike, mid: str) -> Path:
     return out
 
 
-def _load_diagram(spec: str) -> tuple[Diagram, dict[str, Any], tuple[str, ...]]:
-    """``module:attribute`` -> (Diagram, input start values, tunable names); the attribute is
-    a Diagram, or a callable returning a Diagram, ``(Diagram, input_start)`` or
-    ``(Diagram, input_start, tunable)``."""
+def _load_diagram(spec: str) -> tuple[Diagram, dict[str, Any], tuple[str, ...], dict, dict]:
+    """``module:attribute`` -> (Diagram, input start values, tunable names, status outputs,
+    units); the attribute is a Diagram, or a callable returning a Diagram, ``(Diagram,
+    input_start)``, ``(Diagram, input_start, tunable)``, ``(..., tunable, status)`` or
+    ``(..., status, units)`` (e.g. a `diagrams.fig1.export.ControllerExport`)."""
     mod_name, _, attr = spec.partition(":")
     if not attr:
         raise FMUExportError(f"--diagram {spec!r}: expected MODULE:ATTRIBUTE "
@@ -233,10 +285,11 @@ def _load_diagram(spec: str) -> tuple[Diagram, dict[str, Any], tuple[str, ...]]:
     except (ImportError, AttributeError) as exc:
         raise FMUExportError(f"--diagram {spec!r}: {exc}") from exc
     got = obj() if callable(obj) and not isinstance(obj, Diagram) else obj
-    d, start, tunable = ((*got, {}, ())[:3] if isinstance(got, tuple) else (got, {}, ()))
+    d, start, tunable, status, units = ((*got, {}, (), {}, {})[:5] if isinstance(got, tuple)
+                                        else (got, {}, (), {}, {}))
     if not isinstance(d, Diagram):
         raise FMUExportError(f"--diagram {spec!r} gave {type(d).__name__}, not a Diagram")
-    return d, dict(start), tuple(tunable)
+    return d, dict(start), tuple(tunable), dict(status), dict(units)
 
 
 def main_export_fmu(argv: Sequence[str] | None, default_diagram: str) -> int:
@@ -268,12 +321,13 @@ def main_export_fmu(argv: Sequence[str] | None, default_diagram: str) -> int:
                    help="outputs at a communication point computed from the inputs set there "
                         "(export_fmu(feedthrough=True))")
     args = p.parse_args(argv)
-    d, start, tunable = _load_diagram(args.diagram)
+    d, start, tunable, status, units = _load_diagram(args.diagram)
     step = args.step if args.step is not None else base_of(d, args.dt)
     out = export_fmu(d, args.out, step=step, dt=args.dt, input_start=start,
                      tunable=tunable if args.tunable is None else args.tunable,
                      model_identifier=args.model_identifier, cc=args.cc,
-                     keep_build_dir=args.keep_build_dir, feedthrough=args.feedthrough)
+                     keep_build_dir=args.keep_build_dir, feedthrough=args.feedthrough,
+                     status=status, units=units)
     sys.stdout.write(f"wrote {out}\n")
     return 0
 

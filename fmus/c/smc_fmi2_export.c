@@ -23,6 +23,11 @@
  * doStep(t, N h0) runs all N ticks with the inputs set at t. A master that sets the inputs,
  * then reads the outputs (ours: FMUBlock(..., feedthrough=True)) runs the diagram exactly.
  *
+ * Status outputs (export_fmu(..., status=...), SMC_NSTATUS > 0): outputs holding a diagnostic
+ * code (0: nothing to report). Each change of a code at a communication point to a non-zero
+ * value is logged as a warning (category logStatusWarning, at most SMC_STATUS_LOG_MAX times
+ * per output, then once that further changes go unlogged); the step goes on (fmi2OK).
+ *
  * Value references (Real): 0..NY-1 outputs, NY..NY+NU-1 inputs, NY+NU..NY+NU+NP-1 tunable
  * parameters.
  */
@@ -48,6 +53,8 @@ typedef struct {
     double y[SMC_NY];
     double p[SMC_NP_1];
     int stale; /* feedthrough: an input or parameter was set since the outputs were computed */
+    int status_last[SMC_NSTATUS_1];   /* the code of each status output last reported */
+    int status_logged[SMC_NSTATUS_1]; /* how many of its changes were logged */
 } Snapshot;
 
 typedef struct {
@@ -86,9 +93,32 @@ static void smc_write_inputs(Model *m) {
     for (i = 0; i < SMC_NU; i++) m->s.S[smc_in_offset[i]] = m->s.u[i];
 }
 
+#define SMC_STATUS_LOG_MAX 20
+
+/* Log each status output whose code changed to a non-zero value (a warning; the run goes on). */
+static void smc_report_status(Model *m, const double *y, double t) {
+    int i;
+    for (i = 0; i < SMC_NSTATUS; i++) {
+        double v = y[smc_status_y[i]];
+        int code = (v >= 0.0 && v < (double)SMC_NCODES) ? (int)v : SMC_NCODES;
+        const char *what = code < SMC_NCODES ? smc_status_text[i * SMC_NCODES + code] : "";
+        if (code == m->s.status_last[i]) continue;
+        m->s.status_last[i] = code;
+        if (code == 0 || m->s.status_logged[i] > SMC_STATUS_LOG_MAX) continue;
+        if (m->s.status_logged[i]++ == SMC_STATUS_LOG_MAX) {
+            smc_log(m, fmi2Warning, "logStatusWarning",
+                    "%s: further changes after t=%g are not logged (%d logged)",
+                    smc_y_names[smc_status_y[i]], t, SMC_STATUS_LOG_MAX);
+            continue;
+        }
+        smc_log(m, fmi2Warning, "logStatusWarning", "%s = %g at t=%g: %s; the outputs go on",
+                smc_y_names[smc_status_y[i]], v, t, what[0] ? what : "unknown code");
+    }
+}
+
 /* The outputs of the tick m->s.S is at (the state is not advanced); fmi2Error naming the
-   first non-finite output. */
-static fmi2Status smc_outputs(Model *m, const char *fname) {
+   first non-finite output; with ``report``, the status outputs' changes are logged. */
+static fmi2Status smc_outputs(Model *m, const char *fname, int report) {
     int i;
     if (smc_tick(m) != 0) {
         m->s.mode = MODE_ERROR;
@@ -102,6 +132,7 @@ static fmi2Status smc_outputs(Model *m, const char *fname) {
         }
     }
     memcpy(m->s.y, m->y_tick, sizeof m->s.y);
+    if (report) smc_report_status(m, m->s.y, m->s.time);
     return fmi2OK;
 }
 
@@ -111,6 +142,8 @@ static void smc_reset_values(Model *m) {
     memcpy(m->s.u, smc_u_start, sizeof m->s.u);
     memcpy(m->s.p, smc_p_start, sizeof m->s.p);
     memset(m->s.y, 0, sizeof m->s.y);
+    memset(m->s.status_last, 0, sizeof m->s.status_last);
+    memset(m->s.status_logged, 0, sizeof m->s.status_logged);
     m->s.stale = 0;
 }
 
@@ -147,7 +180,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     if (m->s.mode != MODE_INIT)
         return smc_error(m, "fmi2ExitInitializationMode: not in initialization mode");
     smc_write_inputs(m);
-    if (smc_outputs(m, "fmi2ExitInitializationMode") != fmi2OK) return fmi2Error;
+    if (smc_outputs(m, "fmi2ExitInitializationMode", 1) != fmi2OK) return fmi2Error;
     m->s.stale = 0;
     m->s.mode = MODE_STEP;
     return fmi2OK;
@@ -165,7 +198,9 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
        start values otherwise), as fmi2ExitInitializationMode computes them */
     if (m->s.mode == MODE_INIT || (SMC_FEEDTHROUGH && m->s.stale && m->s.mode == MODE_STEP)) {
         smc_write_inputs(m);
-        if (smc_outputs(m, "fmi2GetReal") != fmi2OK) return fmi2Error;
+        /* the status is reported from the outputs of a communication point: in step mode
+           (feedthrough) those computed from the inputs set there */
+        if (smc_outputs(m, "fmi2GetReal", m->s.mode == MODE_STEP) != fmi2OK) return fmi2Error;
         if (m->s.mode == MODE_STEP) m->s.stale = 0;
     }
     for (j = 0; j < nvr; j++) {
@@ -250,8 +285,12 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
         }
         memcpy(m->s.S, m->S_next, sizeof m->s.S);
         if (j == 0 && !SMC_FEEDTHROUGH) smc_write_inputs(m); /* tick 0 saw the previous inputs */
+        /* feedthrough: tick 0's outputs are the final outputs of the point t */
+        if (j == 0 && SMC_FEEDTHROUGH) smc_report_status(m, m->y_tick, t);
     }
     m->s.time = t + h;
     m->s.stale = 0;
-    return smc_outputs(m, "fmi2DoStep");
+    /* feedthrough: these outputs are provisional until the inputs of t + h are set: their
+       status is reported from fmi2GetReal or the next step's first tick */
+    return smc_outputs(m, "fmi2DoStep", !SMC_FEEDTHROUGH);
 }

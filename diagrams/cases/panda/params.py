@@ -26,18 +26,22 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import casadi as ca
 import numpy as np
 
 from blocks import ParameterError
+from blocks.constraints import ConstraintSet
 from blocks.constraints.spray import canvas_constraints, spray_rrs_constraints
 from blocks.robot.spray_task import SprayTask
 from diagrams.fig1 import Fig1Model, SchemeParams, build_fig1, check_number
+from diagrams.fig1.builder import build_fig1_controller
 
 from .robot import FLANGE, panda
 
-__all__ = ["PandaParams", "build_panda", "panda_task", "flower", "ENDPOINT_FRAMES", "N_TASK"]
+__all__ = ["PandaParams", "build_panda", "build_panda_controller", "panda_models", "panda_task",
+           "flower", "ENDPOINT_FRAMES", "N_TASK"]
 
 #: Frames whose origins are the first link end-points (then the flange and the nozzle).
 ENDPOINT_FRAMES = (1, 3, 4, 5, 7)
@@ -142,17 +146,32 @@ def panda_task(p: PandaParams, chain=None) -> SprayTask:
                      endpoint_frames=ENDPOINT_FRAMES)
 
 
-def build_panda(params: PandaParams | None = None, plant: object = "native") -> Fig1Model:
-    """Build the Fig. 1 diagram of the Panda case (see the module docstring)."""
-    p = (params or PandaParams()).validate()
+def panda_models(p: PandaParams) -> tuple[SprayTask, ConstraintSet, ConstraintSet, Any]:
+    """The Panda spray task, its PCA and RRS constraint sets and its path (``lam -> p_ref``)
+    for ``p``: what `build_panda` and `build_panda_controller` wire."""
     task = panda_task(p)
     pca_set = canvas_constraints(ca.SX.sym("p_ref_star", 3), p.y_a, p.y_b, p.z_c, p.z_d,
                                  p.K_PC)
     rrs_set = spray_rrs_constraints(task.q, task.endpoints, task.beta, p.y_e, p.y_f,
                                     p.K_RR_planes, p.q_mid, p.dq_max, p.K_RR_joints,
                                     p.beta_max, p.K_RR_or)
-    q0 = np.concatenate([np.asarray(p.q0, float), [0.0]])
     shift = [float(v) for v in p.shift]
-    return build_fig1(p, task, pca_set, rrs_set, lambda lam: flower(lam, shift), q0,
-                      plant=plant)
+    return task, pca_set, rrs_set, lambda lam: flower(lam, shift)
 
+
+def build_panda(params: PandaParams | None = None, plant: object = "native") -> Fig1Model:
+    """Build the Fig. 1 diagram of the Panda case (see the module docstring)."""
+    p = (params or PandaParams()).validate()
+    task, pca_set, rrs_set, path = panda_models(p)
+    q0 = np.concatenate([np.asarray(p.q0, float), [0.0]])
+    return build_fig1(p, task, pca_set, rrs_set, path, q0, plant=plant)
+
+
+def build_panda_controller(params: PandaParams | None = None, *,
+                           servo: bool = True) -> Fig1Model:
+    """The Panda controller: `build_panda` without the robot (inputs ``q``, ``qd``, 7 each;
+    `diagrams.fig1.builder.build_fig1_controller`), what an exported Panda controller FMU
+    holds; ``servo=False`` leaves the joint controllers out too (output ``qd_cmd``)."""
+    p = (params or PandaParams()).validate()
+    task, pca_set, rrs_set, path = panda_models(p)
+    return build_fig1_controller(p, task, pca_set, rrs_set, path, servo=servo)

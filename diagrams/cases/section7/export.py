@@ -16,18 +16,20 @@ import numpy as np
 
 from diagrams.diagram import Diagram
 from diagrams.fig1.builder import build_fig1_servoed_robot
+from diagrams.fig1.export import (
+    CONTROLLER_TUNABLE,
+    ControllerExport,
+    controller_export,
+    servo_loop_ssp,
+)
 
 from .params import Section7Params, build_section7_controller, section7_models
 
 __all__ = ["CONTROLLER_STEP", "CONTROLLER_TUNABLE", "algorithm", "controller", "initial_state",
-           "servoed_robot"]
+           "servoed_robot", "ssp_loop"]
 
 #: The communication step of the exported controller: T_s of Section 7.3 (viii), s.
 CONTROLLER_STEP = Section7Params.T_s
-#: What the exported controller lets a master tune between steps: the switching amplitudes
-#: u_SMp, u_SMb of Section 7.3 (vi)-(vii) and the SAA limits ṗ_max, q̇_max of (v).
-CONTROLLER_TUNABLE = ("pca.law.amplitude", "rrs.law.amplitude", "saa.law_w.pdot_max",
-                      "saa.law_j.qdot_max")
 
 
 def initial_state(params: Section7Params | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -37,21 +39,20 @@ def initial_state(params: Section7Params | None = None) -> tuple[np.ndarray, np.
 
 
 def controller(params: Section7Params | None = None
-               ) -> tuple[Diagram, dict[str, Any], tuple[str, ...]]:
-    """The Section 7 controller diagram, its input start values ``{"q": q0, "qd": 0}`` and
-    its tunable parameters (`CONTROLLER_TUNABLE`)."""
-    q0, qd0 = initial_state(params)
-    return build_section7_controller(params).diagram, {"q": q0, "qd": qd0}, CONTROLLER_TUNABLE
+               ) -> ControllerExport:
+    """The Section 7 controller diagram, its input start values ``{"q": q0, "qd": 0}``, its
+    tunable parameters (`CONTROLLER_TUNABLE`) and its status outputs ``status_pc``,
+    ``status_rr`` (`diagrams.fig1.export.controller_export`)."""
+    return controller_export(build_section7_controller(params), *initial_state(params))
 
 
 def algorithm(params: Section7Params | None = None
-              ) -> tuple[Diagram, dict[str, Any], tuple[str, ...]]:
+              ) -> ControllerExport:
     """The Section 7 controller cut where the pseudo-code sends q̇_d to the joint
-    controllers (``build_fig1_controller(..., servo=False)``: output ``qd_cmd``), its input
-    start values and tunable parameters; export it with ``feedthrough=True``."""
-    q0, qd0 = initial_state(params)
-    return (build_section7_controller(params, servo=False).diagram, {"q": q0, "qd": qd0},
-            CONTROLLER_TUNABLE)
+    controllers (``build_fig1_controller(..., servo=False)``: output ``qd_cmd``), as
+    `controller`; export it with ``feedthrough=True``."""
+    return controller_export(build_section7_controller(params, servo=False),
+                             *initial_state(params))
 
 
 def servoed_robot(params: Section7Params | None = None) -> Diagram:
@@ -60,3 +61,9 @@ def servoed_robot(params: Section7Params | None = None) -> Diagram:
     p = (params or Section7Params()).validate()
     task, _, _ = section7_models(p)
     return build_fig1_servoed_robot(p, task.chain, initial_state(p)[0])
+
+
+def ssp_loop(params: Section7Params | None = None) -> dict[str, Any]:
+    """``smcosim export-ssp --case section7``: the loop of `algorithm` and `servoed_robot`
+    (`diagrams.fig1.export.servo_loop_ssp`)."""
+    return servo_loop_ssp(algorithm(params), servoed_robot(params), CONTROLLER_STEP)
