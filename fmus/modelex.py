@@ -16,8 +16,9 @@ Events, through the simulator's event machinery (`diagrams.events`):
   continuous states are read when the FMU says they changed;
 - discrete inputs (variability ``discrete``, e.g. every Integer and Boolean input) may only be
   set in event mode: when their value changes, at the sample instant where the driving block
-  fired (the first evaluation of the integration step after that tick), the block runs an
-  event iteration to set them;
+  fired (the first evaluation at that tick: the outputs when one is fed through from the
+  inputs, else the step's first derivative), the block runs an event iteration to set them,
+  so a direct-feedthrough output shows the new value at that tick;
 - ``terminateSimulation`` ends the run normally (`blocks.core.StopSimulation`) with the last
   outputs kept: the outputs are read at the termination and returned from then on.
 """
@@ -93,6 +94,7 @@ class FMUModelExchangeBlock(FMUBlockBase):
         self._next_te: float | None = None
         self._final: Any = None
         self._last_disc: np.ndarray | None = None
+        self._out_t: float | None = None  # the time of the last output evaluation
         self._pending_stop: str | None = None
 
     def _setup_outputs(self, where: str, feedthrough: Any) -> None:
@@ -156,6 +158,7 @@ class FMUModelExchangeBlock(FMUBlockBase):
         self._next_te = info.next_time
         self._final: Any = None
         self._last_disc: np.ndarray | None = None
+        self._out_t: float | None = None  # the time of the last output evaluation
         self._pending_stop: str | None = None
         return inst.get_states(self.nx)
 
@@ -211,10 +214,16 @@ class FMUModelExchangeBlock(FMUBlockBase):
         return self._dx[:self.nx].copy()
 
     def output(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> Any:
-        """The FMU outputs at (t, x); inputs are set only when an output is feedthrough."""
+        """The FMU outputs at (t, x); inputs are set only when an output is feedthrough (then
+        a changed discrete input is set by an event iteration first, so that an output fed
+        through from it shows the new value at the tick where it changed)."""
         if self._final is not None:  # terminated: the outputs at the termination
             return self._final
-        inst = self._prepare(t, x, u, inputs=self._out_sets_inputs, sync=False) \
+        # only the first evaluation at a time syncs the discrete inputs: a second one there
+        # (the simulator's tick-0 probe of the state-only outputs, with shifted inputs) must
+        # not run an event iteration
+        first, self._out_t = t != self._out_t, t
+        inst = self._prepare(t, x, u, inputs=self._out_sets_inputs, sync=first) \
             if not self._out_io.empty else None
         return self._outputs(inst, t, x)
 

@@ -1,10 +1,12 @@
 """Hand-written test FMUs with events and typed variables, for FMI 2.0 and FMI 3.0.
 
 Each model is one C file in ``c/`` (``ball``, ``stair``, ``stop``, ``types``, ``dinput``,
-``arr3``) over a generic FMI layer (``c/fixture_fmi2.c``, ``c/fixture_fmi3.c``, both model
-exchange and co-simulation, the latter with an internal RK4 and event location); the
-``modelDescription.xml`` of each version is generated here from one variable table, so the
-two versions describe the same model. `event_fmu(name, fmi, dest)` builds one.
+``arr3``, and ``feedthrough``, ``statespace`` with the variables of the Reference-FMUs
+models of these names) over a generic FMI layer (``c/fixture_fmi2.c``,
+``c/fixture_fmi3.c``, both model exchange and co-simulation, the latter with an internal RK4
+and event location); the ``modelDescription.xml`` of each version is generated here from
+one variable table, so the two versions describe the same model. `event_fmu(name, fmi,
+dest)` builds one.
 """
 
 from __future__ import annotations
@@ -95,6 +97,26 @@ MODELS: dict[str, Model] = {
         Var("der(y)", 3, "Real", "local", derivative=2, dims=0),
         _par("k", 4, "Real", "2"),
     ], states=[2], fmi=("3",)),
+    # the numeric variables of the Reference-FMUs Feedthrough and StateSpace models
+    "feedthrough": Model("{feedthrough-0000-smcosim-test}", "outputs = inputs", [
+        _par("Float64_fixed_parameter", 0, "Real", "0"),
+        Var("Float64_tunable_parameter", 1, "Real", "parameter", "tunable", "exact", "0"),
+        Var("Float64_continuous_input", 2, "Real", "input", start="0"),
+        Var("Float64_continuous_output", 3, "Real", "output", deps=[2]),
+        Var("Float64_discrete_input", 4, "Real", "input", "discrete", start="0"),
+        Var("Float64_discrete_output", 5, "Real", "output", "discrete", deps=[4]),
+        Var("Int32_input", 6, "Integer", "input", "discrete", start="0"),
+        Var("Int32_output", 7, "Integer", "output", "discrete", deps=[6]),
+        Var("Boolean_input", 8, "Boolean", "input", "discrete", start="false"),
+        Var("Boolean_output", 9, "Boolean", "output", "discrete", deps=[8]),
+    ]),
+    "statespace": Model("{statespace-0000-smcosim-test}", "x' = A x + B u, y = C x + D u", [
+        *(Var(f"u[{i + 1}]", i, "Real", "input", start=str(i + 1.0)) for i in range(3)),
+        *(Var(f"y[{i + 1}]", 3 + i, "Real", "output", deps=[6 + i]) for i in range(3)),
+        *(Var(f"x[{i + 1}]", 6 + i, "Real", "local", start="0", initial="exact")
+          for i in range(3)),
+        *(Var(f"der(x[{i + 1}])", 9 + i, "Real", "local", derivative=6 + i) for i in range(3)),
+    ], states=[6, 7, 8], fmi=("2",)),
 }
 
 # FMI 2 leaves out what FMI 2 cannot say: UInt8 / Int64 are Integer there (same values)

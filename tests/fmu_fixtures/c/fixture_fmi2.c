@@ -44,6 +44,7 @@ fmi2Status fmi2Reset(fmi2Component c) { Inst *m = (Inst *)c; m->mode = M_INST; m
 
 static fmi2Status get2(Inst *m, const fmi2ValueReference vr[], size_t n, void *out, int kind) {
     size_t i;
+    M_OUTPUTS(m);
     for (i = 0; i < n; i++) {
         double x;
         if (vr[i] >= VR_COUNT) return fmi2Error;

@@ -59,6 +59,7 @@ fmi3Status fmi3Reset(fmi3Instance c) { Inst *m = (Inst *)c; m->mode = M_INST; m_
 fmi3Status fmi3Get##NAME(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, CT v[],    \
                          size_t nv) {                                                           \
     Inst *m = (Inst *)c; size_t i, k = 0; int j, s;                                              \
+    M_OUTPUTS(m);                                                                                \
     for (i = 0; i < nvr; i++) {                                                                  \
         if (vr[i] >= VR_COUNT || !(TYPECHECK)) return fmi3Error;                                 \
         s = var_size(m, vr[i]);                                                                  \
@@ -91,6 +92,7 @@ GETSET3(UInt64, fmi3UInt64, TY(T_U64))
 fmi3Status fmi3GetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
                           fmi3Boolean v[], size_t nv) {
     Inst *m = (Inst *)c; size_t i;
+    M_OUTPUTS(m);
     if (nv != nvr) return fmi3Error;
     for (i = 0; i < nvr; i++) {
         if (vr[i] >= VR_COUNT || !TY(T_BOOL)) return fmi3Error;

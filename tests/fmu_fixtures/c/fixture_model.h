@@ -21,6 +21,12 @@ enum { T_REAL, T_INT, T_BOOL, T_F32, T_I64, T_U8, T_U64 };
 enum { S_NO, S_CONT, S_DISC, S_PARAM, S_STRUCT };
 enum { M_INST, M_INIT, M_EVENT, M_CT, M_STEP, M_TERM, M_CONFIG };
 
+/* a model whose outputs follow its inputs at once defines M_OUTPUTS(m) (called before every
+   get) before including this header */
+#ifndef M_OUTPUTS
+#define M_OUTPUTS(m) ((void)(m))
+#endif
+
 #define MAXX 16
 #define MAXZ 4
 
