@@ -81,6 +81,7 @@ def test_the_package_says_what_a_master_needs(package):
     ctl = spec.component("controller")
     assert ctl.connectors["q[1]"] == ("input", "rad")
     assert ctl.connectors["qd_cmd[1]"] == ("output", "rad/s")
+    assert all(unit for c in spec.components for _, unit in c.connectors.values())
     assert ctl.parameters["rrs.law.amplitude"] == Section7Params().u_SMb
     assert set(ctl.parameters) == set(package[1]["parameters"]["controller"])
     assert (root / "resources" / "robot.fmu").read_bytes() == \
@@ -225,3 +226,24 @@ def test_the_command_line_writes_the_same_package(package, tmp_path, capsys):
         assert a.namelist() == b.namelist()
         for name in a.namelist():
             assert a.read(name) == b.read(name), name
+
+
+def test_the_command_line_packs_fmus_made_elsewhere(package, tmp_path, capsys):
+    from diagrams import cli
+
+    comps = package[1]["components"]
+    out = tmp_path / "given.ssp"
+    argv = ["export-ssp", "--out", str(out), "--step", str(CONTROLLER_STEP),
+            "--fmu", f"robot={comps['robot']}", "--fmu", f"controller={comps['controller']}",
+            "--connect", "robot.q=controller.q", "--connect", "robot.qd=controller.qd",
+            "--connect", "controller.qd_cmd=robot.qd_cmd"]
+    assert cli.main(argv) == 0
+    spec, _ = read_ssp(out)
+    assert [c.name for c in spec.components] == ["robot", "controller"]
+    assert len(spec.connections) == 18 and spec.step == CONTROLLER_STEP
+    assert not any(c.parameters for c in spec.components)  # none given
+    assert cli.main(["export-ssp", "--out", str(out), "--fmu", f"robot={comps['robot']}"]) == 2
+    assert "--fmu needs --step" in capsys.readouterr().err
+    bad = argv[:-2] + ["--connect", "controller.qd_cmd=robot.nope"]
+    assert cli.main(bad) == 2
+    assert "the FMU has no input 'nope'" in capsys.readouterr().err

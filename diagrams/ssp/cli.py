@@ -41,8 +41,7 @@ def case_fmus(case: str, folder: Path) -> dict[str, Any]:
     except (ImportError, AttributeError) as exc:
         raise SSPError(f"--case {case!r}: no diagrams.cases.{case}.export.ssp_loop ({exc})") \
             from exc
-    paths = {name: export_fmu(d, folder / f"{name}.fmu", step=loop["step"],
-                              model_identifier=f"smcosim_{case}_{name}", **opts)
+    paths = {name: export_fmu(d, folder / f"{name}.fmu", step=loop["step"], **opts)
              for name, (d, opts) in loop["components"].items()}
     return {"name": f"{case}_{loop['name']}", "step": float(loop["step"]), "components": paths,
             "connections": list(loop["connections"]),
