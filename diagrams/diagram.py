@@ -100,7 +100,6 @@ class Diagram:
         self._out_exports: dict[str, str] = {}
         #: Refuse unconnected inputs that would hold their start values (docs/fmu.md).
         self.strict_wiring = False
-        self._held_reported: set[LeafPort] = set()
 
     # -- building ---------------------------------------------------------------------------
     def add(self, block: Block | Diagram | None = None, name: str | None = None,
@@ -216,6 +215,14 @@ class Diagram:
         return tuple(
             Output(self._shape(s, "output"), name=n) for n, s in self._out_exports.items()
         )
+
+    def exposed_leaves(self, name: str, kind: str) -> list[tuple[Block, str]]:
+        """The leaf blocks and their ports behind exposed ``kind`` ("input" or "output")
+        ``name``, through sub-diagrams (e.g. to read their declared units)."""
+        leaves = ([lp for t in self._in_exports[name] for lp in self._resolve_in(t, "")]
+                  if kind == "input" else [self._resolve_out(self._out_exports[name], "")])
+        blocks = self._leaves("")
+        return [(blocks[lp.block], lp.port) for lp in leaves]
 
     def _split(self, path: str) -> tuple[str, str]:
         blk, sep, port = path.partition(".")

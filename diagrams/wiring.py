@@ -11,6 +11,7 @@ every unconnected input (`UnconnectedInputError`), which native blocks keep.
 from __future__ import annotations
 
 import warnings
+import weakref
 from typing import Any
 
 import casadi as ca
@@ -21,6 +22,9 @@ from blocks.core import Block, Output
 from .errors import UnconnectedInputError, UnconnectedInputWarning
 
 __all__ = ["StartValue", "hold_start_values"]
+
+#: The held inputs each diagram has reported (the warning comes once per diagram).
+_REPORTED: weakref.WeakKeyDictionary[Any, set] = weakref.WeakKeyDictionary()
 
 
 class StartValue(Block):
@@ -59,9 +63,10 @@ def hold_start_values(diagram: Any, blocks: dict[str, Block], missing: list[Any]
                if getattr(diagram, "strict_wiring", False) else "")
         raise UnconnectedInputError(f"{diagram.name}: unconnected input(s): "
                                     f"{', '.join(refused)}{why}")
-    new = sorted(input_name(lp) for lp in held if lp not in diagram._held_reported)
+    reported = _REPORTED.setdefault(diagram, set())
+    new = sorted(input_name(lp) for lp in held if lp not in reported)
     if new:
-        diagram._held_reported.update(held)
+        reported.update(held)
         values = "; ".join(f"{input_name(lp)} = {np.round(src.value, 6).tolist()}"
                            for lp, (_, src) in sorted(held.items(), key=lambda kv: str(kv[0])))
         warnings.warn(f"{diagram.name}: unconnected input(s) {', '.join(new)} hold their "

@@ -26,24 +26,11 @@ def fmi_unit(unit: str) -> str:
     return ".".join(unit.translate(_SUPERSCRIPTS).split())
 
 
-def _declared(d: Diagram, path: str, kind: str) -> list[str]:
-    """The units the leaf ports behind ``path`` ("block.port") declare ("" where none)."""
-    name, port = path.split(".", 1)
-    blk = d.blocks[name]
-    if isinstance(blk, Diagram):
-        exports = blk._in_exports if kind == "input" else blk._out_exports
-        if port in exports:
-            inner = exports[port]
-            return [u for t in (inner if kind == "input" else [inner])
-                    for u in _declared(blk, t, kind)]
-        return _declared(blk, port, kind)
-    spec = blk.input_port(port) if kind == "input" else blk.output_port(port)
-    return [spec.unit]
-
-
 def _declared_unit(d: Diagram, name: str, kind: str) -> str:
-    targets = d._in_exports[name] if kind == "input" else [d._out_exports[name]]
-    units = {fmi_unit(u) for t in targets for u in _declared(d, t, kind) if u}
+    """The unit the leaf ports behind exposed ``name`` declare ("" if none); they must agree."""
+    specs = [blk.input_port(port) if kind == "input" else blk.output_port(port)
+             for blk, port in d.exposed_leaves(name, kind)]
+    units = {fmi_unit(s.unit) for s in specs if s.unit}
     if len(units) > 1:
         raise FMUExportError(f"export_fmu({d.name!r}): exposed input {name!r} feeds ports "
                              f"declared in different units {sorted(units)}")
