@@ -3,7 +3,8 @@
 A *case* is an application of the Fig. 1 scheme (robot, task, constraints, parameter values,
 analysis, figures): the two shipped ones are ``section7`` (the paper's PUMA-560) and ``panda``
 (the same study on the Franka Panda). `cases()` lists them, `case(name)` finds one; every
-command (``smcosim run --case``, ``compare --case``, ``export-fmu --case``, sweep targets
+command (``smcosim run --case``, ``compare --case``, ``export-fmu --case``, ``export-ssp
+--case``, sweep targets
 ``case:NAME:STUDY``, ``smcosim cases``) goes through them.
 
 Where cases come from
@@ -91,6 +92,9 @@ class Case:
         ``build(params=None, plant="native") -> Fig1Model``: the case's diagram.
     export : str, optional
         The ``MODULE:ATTR`` diagram ``smcosim export-fmu --case NAME`` exports.
+    ssp : str, optional
+        ``MODULE:ATTR`` of ``ssp_loop() -> dict``, the loop of FMUs ``smcosim export-ssp
+        --case NAME`` packs (`diagrams.fig1.export.servo_loop_ssp`).
     studies : mapping of str to callable
         Sweep targets by name: a sweep spec's ``target = "case:NAME:STUDY"``.
     origin : str
@@ -103,6 +107,7 @@ class Case:
     comparison: Any = None
     build: Any = None
     export: str | None = None
+    ssp: str | None = None
     studies: Mapping[str, Any] = field(default_factory=dict)
     origin: str = "register"
 
@@ -128,13 +133,14 @@ _S7 = "diagrams.cases.section7"
 SECTION7 = Case(
     "section7", "the paper's Section 7: the PUMA-560 spray-painting the flower of eq (40)",
     run=f"{_S7}.run:run", comparison=f"{_S7}:comparison", build=f"{_S7}:build_section7",
-    export=f"{_S7}.export:controller",
+    export=f"{_S7}.export:controller", ssp=f"{_S7}.export:ssp_loop",
     studies={"gains": f"{_S7}.studies:GainStudy", "robustness": f"{_S7}.studies:RobustnessStudy"},
     origin="built-in")
 PANDA = Case(
     "panda", "the Section 7 study on the Franka Emika Panda (7 joints, docs/panda.md)",
     run="diagrams.cases.panda:run_and_write_panda", comparison="diagrams.cases.panda:comparison",
-    build="diagrams.cases.panda:build_panda", origin="built-in")
+    build="diagrams.cases.panda:build_panda", ssp="diagrams.cases.panda.export:ssp_loop",
+    origin="built-in")
 BUILTIN: dict[str, Case] = {c.name: c for c in (SECTION7, PANDA)}
 
 _registered: dict[str, Case] = {}
@@ -214,7 +220,8 @@ def describe() -> list[tuple[str, str, str, tuple[str, ...]]]:
     rows = []
     for c in cases().values():
         cmds = ("run",) + tuple(cmd for cmd, fld in (("compare", "comparison"),
-                                                     ("export-fmu", "export"))
+                                                     ("export-fmu", "export"),
+                                                     ("export-ssp", "ssp"))
                                 if getattr(c, fld) is not None)
         cmds += ("sweep",) if c.studies else ()
         rows.append((c.name, c.summary, c.origin, cmds))

@@ -1,18 +1,17 @@
 """``smcosim export-ssp``: an SSP 1.0 package of a case's loop, or of FMUs given by hand
 (docs/fmu.md, "SSP packages").
 
-``smcosim export-ssp --case section7 --out loop.ssp`` exports the case's loop
-(``diagrams.cases.<case>.export.ssp_loop()``: the algorithm and the servoed robot as FMUs,
-built in the export cache) and packs them with `export_ssp`; every tunable parameter of a
-component goes into its ``.ssv`` with its value. ``--fmu NAME=PATH`` (repeatable) with
-``--connect SRC=DST`` (repeatable, e.g. ``robot.q=controller.q``) and ``--step`` packs FMUs
-made elsewhere instead.
+``smcosim export-ssp --case section7 --out loop.ssp`` exports the case's loop (the
+registered case's ``ssp_loop()``, `diagrams.registry.Case.ssp`: the algorithm and the
+servoed robot as FMUs, built in the export cache) and packs them with `export_ssp`; every
+tunable parameter of a component goes into its ``.ssv`` with its value. ``--fmu NAME=PATH``
+(repeatable) with ``--connect SRC=DST`` (repeatable, e.g. ``robot.q=controller.q``) and
+``--step`` packs FMUs made elsewhere instead.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 import tempfile
 from collections.abc import Sequence
@@ -33,14 +32,13 @@ def _tunable_values(fmu: Path) -> dict[str, float]:
 
 
 def case_fmus(case: str, folder: Path) -> dict[str, Any]:
-    """The loop of ``diagrams.cases.<case>.export.ssp_loop()`` with its components exported
+    """The loop of the registered case's ``ssp_loop()`` (`diagrams.registry.Case.ssp`) with its
+    components exported
     into ``folder`` (``<name>.fmu``): ``name``, ``step``, ``components`` (name -> path),
     ``connections`` and ``parameters`` (name -> tunable parameter values)."""
-    try:
-        loop = importlib.import_module(f"diagrams.cases.{case}.export").ssp_loop()
-    except (ImportError, AttributeError) as exc:
-        raise SSPError(f"--case {case!r}: no diagrams.cases.{case}.export.ssp_loop ({exc})") \
-            from exc
+    from .. import registry
+
+    loop = registry.case(case).load("ssp")()
     paths = {name: export_fmu(d, folder / f"{name}.fmu", step=loop["step"], **opts)
              for name, (d, opts) in loop["components"].items()}
     return {"name": f"{case}_{loop['name']}", "step": float(loop["step"]), "components": paths,
