@@ -62,3 +62,37 @@ def test_q_norm_uses_the_layout():
     case.__dict__["q"] = q
     lay = case.layout
     assert np.allclose(case.q_norm, (q - np.array(lay.q_mid)) / (np.array(lay.dq_max) / 2))
+
+
+def test_a_case_brings_its_own_analysis_and_figures(tmp_path):
+    """No spray layout needed when the case's analysis draws its own figure: the run, the
+    summary (claims included) and the files go through the same generic code."""
+    from matplotlib.figure import Figure
+
+    from diagrams.fig1.case import write_outputs
+
+    class ErrorOnly(CaseStudy):
+        @staticmethod
+        def check(model):
+            return None  # this case's figure needs nothing beyond SchemeParams
+
+        def write_figures(self, out):
+            fig = Figure()
+            fig.subplots().plot(self.t, self.e_norm)
+            fig.savefig(out / "error.png")
+            return {"error": out / "error.png"}
+
+    def build(params, plant="native"):
+        model = build_panda(PandaParams(), plant=plant)
+        return dataclasses.replace(model, params=_generic(model.params))
+
+    case = run_case(build, None, t_max=0.05, progress=False, analysis=ErrorOnly, cache=False)
+    assert isinstance(case, ErrorOnly) and case.summary["t_finish"] == pytest.approx(0.05)
+    with pytest.raises(ParameterError, match="SchemeParams has no 'y_a'"):
+        CaseStudy.check(case.model)  # the spray figures would need it; this case never asks
+    summary = write_outputs(case, tmp_path, "native")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["error.png", "results.npz",
+                                                          "summary.json"]
+    assert summary["_figures"] == 1 and len(summary["claims"]) == 13
+    with pytest.raises(TypeError, match="'analysis' must be a CaseStudy subclass"):
+        run_case(build, None, analysis=dict)

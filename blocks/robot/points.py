@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from ..core import ParameterError
 from .chain import SerialChain, _point, _rotate
 
 __all__ = ["EndpointChoice", "choose_endpoints", "collinear_triples"]
@@ -135,7 +136,7 @@ def choose_endpoints(chain: SerialChain, wrist_to_nozzle: float, qlim: np.ndarra
         else:
             kept.append(i)
     if 1 not in kept:  # the wrist is SprayTask's p5 slot: keep it, it was dropped as a twin
-        raise ValueError(f"choose_endpoints: the wrist of {chain.name!r} was dropped "
+        raise ParameterError(f"choose_endpoints: the wrist of {chain.name!r} was dropped "
                          f"({dropped.get('wrist')}); give the points by hand")
     frames = tuple(sorted(int(names[k][1:]) for k in kept if names[k].startswith("o")))
     return EndpointChoice(frames, dropped)

@@ -105,6 +105,12 @@ class CaseStudy(Fig1Analysis):
         out["claims"] = claims(self, out)
         return out
 
+    def write_figures(self, out: Path) -> dict[str, Path]:
+        """Write this run's figures into ``out`` (the spray task's Figs 5-12,
+        `diagrams.fig1.figures.write_all`); a case with figures of its own overrides this,
+        with `check` and `summary` (``run_case(..., analysis=ThatClass)``)."""
+        return write_all(self, out)
+
 
 def memo_key(params: Any, plant: Any, t_max: float, integrator: str,
              build: Callable[..., Any]) -> str | None:
@@ -121,7 +127,8 @@ def memo_key(params: Any, plant: Any, t_max: float, integrator: str,
 
 def run_case(build: Callable[..., Any], params: Any = None, plant: Any = "native",
              t_max: float = 60.0, progress: bool | None = None, integrator: str = "rk4",
-             cache: bool = True, mode: str = "interpreted") -> CaseStudy:
+             cache: bool = True, mode: str = "interpreted",
+             analysis: type[CaseStudy] | None = None) -> CaseStudy:
     """Build a case with ``build``, run it until λ reaches its end; analyse it and measure
     the claims.
 
@@ -143,15 +150,24 @@ def run_case(build: Callable[..., Any], params: Any = None, plant: Any = "native
     cache : bool
         Reuse a run of this process with the same parameters, plant, ``t_max``, integrator
         and ``build`` (keyed on all their values; a Block plant is never reused).
+    analysis : type, optional
+        The case's own analysis: a `CaseStudy` subclass whose `check`, `summary` and
+        `write_figures` say what it needs, what it claims and what it draws (default
+        `CaseStudy`, the spray task's).
     """
+    study = CaseStudy if analysis is None else analysis
+    if not (isinstance(study, type) and issubclass(study, CaseStudy)):
+        raise TypeError(f"run_case: 'analysis' must be a CaseStudy subclass, got {analysis!r}")
     if mode not in ("interpreted", "compiled"):
         raise ValueError(f"mode must be 'interpreted' or 'compiled', got {mode!r}")
     key = (memo_key(params, plant, t_max, integrator if mode == "interpreted"
                      else f"{integrator} compiled", build) if cache else None)
+    if key is not None and analysis is not None:
+        key += f" {study.__module__}.{study.__qualname__}"
     if key is not None and key in RUNS:
         return RUNS[key]
     model = build(params, plant=plant)
-    CaseStudy.check(model)  # what the figures need, before any time is spent
+    study.check(model)  # what the figures need, before any time is spent
     if mode == "compiled":
         from diagrams.compiled import CompiledSimulator
 
@@ -166,7 +182,7 @@ def run_case(build: Callable[..., Any], params: Any = None, plant: Any = "native
     res.metadata["params"] = model.params.to_dict()
     res.metadata["plant"] = plant if isinstance(plant, str) else str(plant) \
         if isinstance(plant, os.PathLike) else type(plant).__name__
-    case = CaseStudy(model, res)
+    case = study(model, res)
     res.summary["case_study"] = case.summary
     if key is not None:
         RUNS[key] = case
@@ -178,7 +194,7 @@ def write_outputs(case: CaseStudy, out: Path, plant: str) -> dict[str, Any]:
 
     Returns the summary as written (with ``wall_s_simulation`` and ``plant`` added).
     """
-    paths = write_all(case, out)
+    paths = case.write_figures(out)
     case.results.save(out / "results.npz")
     summary = dict(case.summary)
     summary["wall_s_simulation"] = case.results.metadata["wall_s"]
@@ -190,10 +206,12 @@ def write_outputs(case: CaseStudy, out: Path, plant: str) -> dict[str, Any]:
 
 def run_and_write(build: Callable[..., Any], out: Path, params: Any = None,
                   plant: Any = "native", integrator: str = "rk4",
-                  progress: bool | None = None) -> str:
-    """`run_case`, then `write_and_report` into ``out``; returns the report for stdout."""
+                  progress: bool | None = None, **kwargs: Any) -> str:
+    """`run_case` (``kwargs``: its other options, e.g. ``analysis``), then `write_and_report`
+    into ``out``; returns the report for stdout."""
     t0 = time.perf_counter()
-    case = run_case(build, params, plant=plant, progress=progress, integrator=integrator)
+    case = run_case(build, params, plant=plant, progress=progress, integrator=integrator,
+                    **kwargs)
     return write_and_report(case, out, plant, time.perf_counter() - t0)
 
 
