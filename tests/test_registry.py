@@ -82,27 +82,29 @@ def test_pyproject_declares_the_shipped_cases_as_entry_points_to_the_same_object
         assert registry.resolve(target, name) is BUILTIN[name]
 
 
-def test_a_third_party_case_runs_by_name(on_path, tmp_path):
+def test_a_third_party_case_runs_by_name(on_path, tmp_path, capsys):
+    from diagrams import cli
+
     site = on_path({"mine": "mine_case:CASE"})
     c = registry.case("mine")
     assert c.name == "mine" and c.origin == "entry point of mine"
-    listed = _cli("cases", extra_path=site)
+    listed = _cli("cases", extra_path=site)  # a fresh process finds it from the metadata
     assert listed.returncode == 0, listed.stderr
     assert "mine" in listed.stdout and "a case of a package of its own" in listed.stdout
     assert "section7" in listed.stdout and "panda" in listed.stdout
     out = tmp_path / "out"
-    ran = _cli("run", "--case", "mine", "--out", str(out), "--no-progress", extra_path=site)
-    assert ran.returncode == 0, ran.stderr
-    assert ran.stdout == f"mine ran into {out}\n"
+    assert cli.main(["run", "--case", "mine", "--out", str(out), "--no-progress"]) == 0
+    assert capsys.readouterr().out == f"mine ran into {out}\n"
     assert (out / "mine.txt").read_text() == "plant=native integrator=rk4"
-    refused = _cli("compare", "--case", "mine", "--out", str(tmp_path / "cmp"), extra_path=site)
-    assert refused.returncode == 2 and "case 'mine' has no 'comparison'" in refused.stderr
+    assert cli.main(["compare", "--case", "mine", "--out", str(tmp_path / "cmp")]) == 2
+    assert "case 'mine' has no 'comparison'" in capsys.readouterr().err
 
 
-def test_an_unknown_case_is_refused_before_anything_runs(tmp_path):
-    res = _cli("run", "--case", "nope", "--out", str(tmp_path / "o"))
-    assert res.returncode == 2
-    assert "no case 'nope'; the cases: panda, section7" in res.stderr
+def test_an_unknown_case_is_refused_before_anything_runs(tmp_path, capsys):
+    from diagrams import cli
+
+    assert cli.main(["run", "--case", "nope", "--out", str(tmp_path / "o")]) == 2
+    assert "no case 'nope'; the cases: panda, section7" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
 
 
