@@ -24,6 +24,7 @@ from diagrams.fig1.loop import servo_loop
 from diagrams.ssp import SSPError, export_ssp, read_ssp
 from diagrams.ssp.cli import case_fmus
 from fmus import FMUBlock
+from fmus.errors import FMULogWarning
 
 SCHEMAS = Path(__file__).parent / "data" / "ssp1"
 STEPS = 400  # 0.2 s of the Section 7 run: the robot moves, the constraints are not yet met
@@ -126,6 +127,31 @@ def test_from_ssp_runs_our_package_as_servo_loop(package, ours):
     r = _run(d, STEPS * CONTROLLER_STEP)
     assert np.array_equal(r["robot.q"], ours["robot.q"])
     assert np.array_equal(r["controller.qd_cmd"], ours["controller.qd_cmd"])
+
+
+def test_from_ssp_reads_the_algorithm_as_direct_feedthrough_when_asked(package):
+    comps = package[1]["components"]
+    exact = _run(servo_loop(FMUBlock(comps["controller"], period=CONTROLLER_STEP,
+                                     feedthrough=True),
+                            FMUBlock(comps["robot"], period=CONTROLLER_STEP)), 0.05)
+    r = _run(from_ssp(package[0], feedthrough={"controller"}), 0.05)
+    assert np.array_equal(r["robot.q"], exact["robot.q"])
+    with pytest.raises(SSPError, match=r"feedthrough names \['nope'\]"):
+        from_ssp(package[0], feedthrough={"nope"})
+
+
+def test_a_feedthrough_controller_logs_each_status_change_at_its_point(package):
+    # the default run's first status change: transversality fails at t = 1.305 s (p4f, p5f)
+    d = from_ssp(package[0], feedthrough={"controller"})
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        r = Simulator(d, progress=False).run(1.31)
+    logs = [str(w.message) for w in caught if issubclass(w.category, FMULogWarning)]
+    st, t = r["controller.status_rr"][:, 0], r.time("controller.status_rr")
+    changes = [i for i in range(1, len(st)) if st[i] != st[i - 1] and st[i] != 0]
+    assert changes and len(logs) == len(changes)
+    for i, text in zip(changes, logs, strict=True):
+        assert f"status_rr = {st[i]:g} at t={t[i]:g}:" in text
 
 
 _HAND_SSD = """<?xml version="1.0" encoding="UTF-8"?>

@@ -16,7 +16,7 @@ import shutil
 import tempfile
 import weakref
 import zipfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -167,7 +167,8 @@ def read_ssp(path: str | os.PathLike) -> tuple[SystemSpec, Path]:
 
 
 def from_ssp(path: str | os.PathLike, *, step: float | None = None,
-             feedthrough: bool = False, strict_wiring: bool = False) -> Diagram:
+             feedthrough: bool | Collection[str] = False,
+             strict_wiring: bool = False) -> Diagram:
     """The system of an SSP package as a `Diagram` of co-simulation `fmus.FMUBlock`s.
 
     Each component is ``FMUBlock(fmu, period=step, parameters=<its parameter values>)``
@@ -185,9 +186,10 @@ def from_ssp(path: str | os.PathLike, *, step: float | None = None,
     step : float, optional
         The communication step; default: the SSD's fixed-step hint, else each component's
         step size hint, else its FMU's default experiment step.
-    feedthrough : bool
-        Passed to each `FMUBlock` (co-simulation): True reads the outputs of a direct-
-        feedthrough FMU after setting its inputs.
+    feedthrough : bool or collection of str
+        The components (True: all) read as direct feedthrough (`FMUBlock(...,
+        feedthrough=True)`: the outputs after setting the inputs), e.g. ``{"controller"}``
+        for the Section 7 package; the others as a Jacobi master reads them.
     strict_wiring : bool
         Refuse unconnected FMU inputs (`Diagram.strict_wiring`).
 
@@ -198,6 +200,11 @@ def from_ssp(path: str | os.PathLike, *, step: float | None = None,
         component that does not exist, no step size anywhere.
     """
     spec, root = read_ssp(path)
+    unknown = set() if isinstance(feedthrough, bool) else \
+        set(feedthrough) - {c.name for c in spec.components}
+    if unknown:
+        raise SSPError(f"from_ssp: feedthrough names {sorted(unknown)}, which are not "
+                       f"components; components: {[c.name for c in spec.components]}")
     d = Diagram(spec.name if spec.name.isidentifier() else "ssp_system")
     d.strict_wiring = bool(strict_wiring)
     if not Path(path).is_dir():
@@ -208,8 +215,9 @@ def from_ssp(path: str | os.PathLike, *, step: float | None = None,
         if not fmu.is_file():
             raise SSPError(f"from_ssp: component {c.name!r}: no FMU at {c.source!r}")
         period = step or spec.step or c.step_hint or _default_step(fmu, c.name)
+        through = feedthrough if isinstance(feedthrough, bool) else c.name in feedthrough
         blocks[c.name] = FMUBlock(fmu, period=period, parameters=c.parameters or None,
-                                  feedthrough=feedthrough)
+                                  feedthrough=through)
         d.add(blocks[c.name], name=c.name)
     _wire(d, spec, blocks)
     return d
