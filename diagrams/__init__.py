@@ -1,5 +1,6 @@
 """Composing blocks: Diagram (wiring and validation), the multirate Simulator, Results;
-`from_ssp` reads an SSP package into a Diagram of FMU blocks (`diagrams.ssp`)."""
+`from_ssp` reads an SSP package into a Diagram of FMU blocks (`diagrams.ssp`); the linear
+analysis (`linearize`, `trim`: `diagrams.linear`)."""
 
 from os import PathLike
 from typing import Any
@@ -50,6 +51,8 @@ __all__ = [
     "UnconnectedInputWarning",
     "UnknownPortError",
     "from_ssp",
+    "linearize",
+    "trim",
 ]
 
 
@@ -59,3 +62,13 @@ def from_ssp(path: str | PathLike, **options: Any) -> Diagram:
     from .ssp import from_ssp as read
 
     return read(path, **options)
+
+
+def __getattr__(name: str) -> object:
+    """``diagrams.linearize`` and ``diagrams.trim`` (docs/linear.md), imported on first use
+    (python-control and the solvers are not needed to build and run a diagram)."""
+    if name in ("linearize", "trim"):
+        from . import linear
+
+        return getattr(linear, name)
+    raise AttributeError(f"module 'diagrams' has no attribute {name!r}")

@@ -25,6 +25,10 @@
 ``smcosim export-ssp --out PATH [--case section7]``
     Writes an SSP 1.0 package of the case's loop of FMUs (`diagrams.ssp.cli`).
 
+``smcosim linearize --at T --out DIR [--case section7|panda] [--inputs ...] [--outputs ...]``
+    Linearises the case's diagram at time T of its run (`diagrams.linear.command`) and
+    writes the state-space matrices (npz and tables), the poles and a Bode figure.
+
 ``smcosim compare --out DIR [--case section7] [--variants fixed,adaptive,qp]``
     Runs the case three ways (the paper's fixed switching gains, adaptive gains, a QP in place
     of the PCA and RRS; `diagrams.fig1.compare`) and writes ``comparison.json``,
@@ -280,6 +284,8 @@ def _parser() -> argparse.ArgumentParser:
                         "(--out PATH; --help for options)")
     sub.add_parser("export-ssp", add_help=False,
                    help="write an SSP package of a case's loop of FMUs (--out PATH; --help)")
+    sub.add_parser("linearize", add_help=False, help="linearise a case at a time of its run "
+                   "(--at T --out DIR; --help for options)")
     return parser
 
 
@@ -317,8 +323,16 @@ def _export_ssp(argv: list[str]) -> int:
     return int(main_export_ssp(argv) or 0)
 
 
+def _linearize(argv: list[str]) -> int:
+    from diagrams.linear.command import main_linearize
+
+    # a case's Fig. 1 diagram, by default from the joint servos' command to the joints
+    return main_linearize(argv, inputs=["jc.qd_d"], outputs=["robot.q"])
+
+
 #: Commands whose options their own parser reads (everything after the command's name).
-_PASSTHROUGH = {"build-fmu": _build_fmu, "export-fmu": _export_fmu, "export-ssp": _export_ssp}
+_PASSTHROUGH = {"build-fmu": _build_fmu, "export-fmu": _export_fmu, "export-ssp": _export_ssp,
+                "linearize": _linearize}
 
 
 def main(argv: list[str] | None = None) -> int:

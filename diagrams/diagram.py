@@ -21,12 +21,13 @@ from dataclasses import dataclass, field
 from blocks.core import Block, Input, Output, as_period
 
 from .errors import (
-    AlgebraicLoopError,
     DiagramError,
     MultipleDriversError,
     ShapeMismatchError,
     UnknownPortError,
 )
+from .order import evaluation_order
+from .units import check_connection
 from .wiring import hold_start_values
 
 __all__ = ["Diagram", "FlatDiagram", "LeafPort"]
@@ -143,6 +144,8 @@ class Diagram:
             No block ``name``.
         ShapeMismatchError
             The new block lacks a port of the old one, or has it with another shape.
+        UnitMismatchError
+            A port of the new block declares a unit its connection refuses.
         """
         if name not in self.blocks:
             raise UnknownPortError(f"{self.name}: no block {name!r}; blocks: {sorted(self.blocks)}")
@@ -166,12 +169,21 @@ class Diagram:
                         f"{self.name}: cannot replace {name!r}: {kind} {port.name!r} has shape "
                         f"{got}, the old block's has {want}"
                     )
+        for src, dst in self._connections:  # the new ports' units, as connect checks them
+            if name in (src.partition(".")[0], dst.partition(".")[0]):
+                try:
+                    check_connection(self.name, src, self._unit(src, "output"), dst,
+                                     self._unit(dst, "input"))
+                except DiagramError:
+                    self.blocks[name] = old
+                    raise
         if isinstance(block, Block):
             block.name = name
         return old
 
     def connect(self, src: str, *dsts: str) -> None:
-        """Wire output ``src`` ("block.port") to one or more inputs; shapes must agree."""
+        """Wire output ``src`` ("block.port") to one or more inputs; shapes must agree, and
+        declared units (`diagrams.units`: a `UnitMismatchError` names both ports and units)."""
         if not dsts:
             raise DiagramError(f"{self.name}: connect({src!r}) needs at least one destination")
         src_shape = self._shape(src, "output")
@@ -182,6 +194,8 @@ class Diagram:
                     f"{self.name}: cannot connect output {src!r} of shape {src_shape} to input "
                     f"{dst!r} of shape {dst_shape}"
                 )
+            check_connection(self.name, src, self._unit(src, "output"), dst,
+                             self._unit(dst, "input"))
             self._connections.append((src, dst))
 
     def expose_input(self, name: str, *targets: str) -> None:
@@ -205,16 +219,14 @@ class Diagram:
     @property
     def inputs(self) -> tuple[Input, ...]:
         """Exposed inputs as port declarations."""
-        return tuple(
-            Input(self._shape(t[0], "input"), name=n) for n, t in self._in_exports.items()
-        )
+        return tuple(Input(self._shape(t[0], "input"), unit=self._unit(t[0], "input"), name=n)
+                     for n, t in self._in_exports.items())
 
     @property
     def outputs(self) -> tuple[Output, ...]:
         """Exposed outputs as port declarations."""
-        return tuple(
-            Output(self._shape(s, "output"), name=n) for n, s in self._out_exports.items()
-        )
+        return tuple(Output(self._shape(s, "output"), unit=self._unit(s, "output"), name=n)
+                     for n, s in self._out_exports.items())
 
     def exposed_leaves(self, name: str, kind: str) -> list[tuple[Block, str]]:
         """The leaf blocks and their ports behind exposed ``kind`` ("input" or "output")
@@ -235,15 +247,24 @@ class Diagram:
         return blk, port
 
     def _shape(self, path: str, kind: str) -> tuple[int, ...]:
+        blk, spec = self._spec(path, kind)
+        return blk.port_shape(spec)
+
+    def _unit(self, path: str, kind: str) -> str:
+        """The declared unit of a port ("" when none), through sub-diagrams."""
+        return self._spec(path, kind)[1].unit
+
+    def _spec(self, path: str, kind: str) -> tuple[Block, Input | Output]:
+        """The leaf block and port declaration that ``path`` names (through exposures)."""
         blk_name, port = self._split(path)
         blk = self.blocks[blk_name]
         if isinstance(blk, Diagram):
             exports = blk._in_exports if kind == "input" else blk._out_exports
             if port in exports:
                 inner = exports[port]
-                return blk._shape(inner[0] if kind == "input" else inner, kind)
+                return blk._spec(inner[0] if kind == "input" else inner, kind)
             if "." in port:
-                return blk._shape(port, kind)
+                return blk._spec(port, kind)
             raise UnknownPortError(
                 f"{self.name}: sub-diagram {blk_name!r} exposes no {kind} {port!r}; "
                 f"it exposes {sorted(exports)}"
@@ -252,7 +273,21 @@ class Diagram:
             spec = blk.input_port(port) if kind == "input" else blk.output_port(port)
         except KeyError as exc:
             raise UnknownPortError(f"{self.name}: {exc.args[0]}") from None
-        return blk.port_shape(spec)
+        return blk, spec
+
+    def port_leaves(self, path: str, kind: str) -> tuple[list[LeafPort], tuple[int, ...], str]:
+        """The leaf ports (several for an input fed to many), shape and unit of the ``kind``
+        ("input" or "output") port ``path``: "block.port" or a name this diagram exposes."""
+        targets = [path]
+        if "." not in path:
+            exports = self._in_exports if kind == "input" else self._out_exports
+            if path not in exports:
+                raise UnknownPortError(f"{self.name}: exposes no {kind} {path!r}; it exposes "
+                                       f"{sorted(exports)}")
+            targets = list(exports[path]) if kind == "input" else [exports[path]]
+        leaves = [lp for t in targets for lp in (
+            self._resolve_in(t, "") if kind == "input" else [self._resolve_out(t, "")])]
+        return leaves, self._shape(targets[0], kind), self._unit(targets[0], kind)
 
     # -- flattening and validation ----------------------------------------------------------
     def _leaves(self, prefix: str) -> dict[str, Block]:
@@ -307,8 +342,9 @@ class Diagram:
                 edges.extend(blk._edges(prefix + key + "."))
         return edges
 
-    def flatten(self) -> FlatDiagram:
-        """Validate and flatten the diagram.
+    def flatten(self, open_inputs: tuple[LeafPort, ...] = ()) -> FlatDiagram:
+        """Validate and flatten the diagram; the leaf inputs ``open_inputs`` may stay
+        undriven (a linearisation's inputs, `diagrams.linear`).
 
         Raises
         ------
@@ -338,59 +374,13 @@ class Diagram:
                 )
             drivers[dst] = src
         missing = [LeafPort(full, p.name) for full, blk in blocks.items() for p in blk.inputs
-                   if LeafPort(full, p.name) not in drivers]
+                   if LeafPort(full, p.name) not in drivers
+                   and LeafPort(full, p.name) not in open_inputs]
         if missing:  # FMU inputs may hold their start values (`diagrams.wiring`)
             for lp, (src, blk) in hold_start_values(self, blocks, missing,
                                                     names.input_name).items():
                 blocks[src] = blk
                 blk.name = src
                 drivers[lp] = LeafPort(src, "y")
-        order = _evaluation_order(self.name, blocks, drivers, names)
+        order = evaluation_order(self.name, blocks, drivers, names)
         return FlatDiagram(blocks, drivers, order, aliases, exposed)
-
-
-def _is_feedthrough(blk: Block) -> bool:
-    return any(p.feedthrough for p in blk.outputs)
-
-
-def _evaluation_order(
-    name: str, blocks: dict[str, Block], drivers: dict[LeafPort, LeafPort], names: FlatDiagram
-) -> list[str]:
-    """Blocks with state-only outputs first (by name), then a topological order of the
-    feedthrough blocks over the "reads a feedthrough block" relation (ties by name)."""
-    ft = {b for b, blk in blocks.items() if _is_feedthrough(blk)}
-    deps: dict[str, dict[str, tuple[LeafPort, LeafPort]]] = {b: {} for b in ft}
-    for dst, src in drivers.items():
-        if dst.block in ft and src.block in ft:
-            deps[dst.block].setdefault(src.block, (src, dst))
-    order = sorted(b for b in blocks if b not in ft)
-    state: dict[str, int] = {}  # 1 = on the DFS stack, 2 = done
-    stack_path: list[str] = []
-
-    def visit(b: str) -> None:
-        state[b] = 1
-        stack_path.append(b)
-        for d in sorted(deps[b]):
-            if state.get(d) == 1:
-                cyc = stack_path[stack_path.index(d):] + [d]
-                hops = []
-                for reader, src_blk in zip(cyc[:-1], cyc[1:], strict=True):
-                    s, dd = deps[reader][src_blk]
-                    hops.insert(0, f"{names.output_name(s)} -> {names.input_name(dd)}")
-                raise AlgebraicLoopError(
-                    f"{name}: algebraic loop through direct-feedthrough ports: "
-                    + ", ".join(hops)
-                    + ". Break it with a block whose output depends only on its state "
-                    "(unit delay, integrator, plant)."
-                )
-            if state.get(d) is None:
-                visit(d)
-        stack_path.pop()
-        state[b] = 2
-        order.append(b)
-
-    for b in sorted(ft):
-        if state.get(b) is None:
-            visit(b)
-    return order
-

@@ -258,7 +258,8 @@ def test_the_simulators_modules_import_each_other_without_a_cycle():
 #: symbolic) and the package facade that re-exports the library.
 ROOMS = ("diagrams.cases.section7", "diagrams.cases.panda", "diagrams.cases.robot",
          "diagrams.cases", "diagrams.fig1",
-         "diagrams.cli", "diagrams.compiled", "diagrams.export", "diagrams.ssp", "diagrams",
+         "diagrams.cli", "diagrams.compiled", "diagrams.export", "diagrams.ssp",
+         "diagrams.linear", "diagrams",
          "blocks.library",
          "blocks.robot", "blocks.constraints", "blocks.scheme", "blocks", "fmus")
 
@@ -269,8 +270,10 @@ ALLOWED = {
     "blocks.robot": {"blocks"},
     "blocks.constraints": {"blocks"},
     "blocks.scheme": {"blocks", "blocks.constraints", "blocks.robot"},
-    "diagrams": {"blocks", "diagrams.ssp"},  # the facade's from_ssp, imported on first use
+    # the facade's from_ssp, linearize and trim, imported on first use
+    "diagrams": {"blocks", "diagrams.ssp", "diagrams.linear"},
     "diagrams.compiled": {"blocks", "diagrams"},
+    "diagrams.linear": {"blocks", "diagrams"},
     "diagrams.export": {"blocks", "diagrams", "diagrams.compiled", "fmus"},
     "diagrams.ssp": {"blocks", "blocks.library", "diagrams", "diagrams.export", "fmus"},
     "diagrams.fig1": {"blocks", "blocks.library", "blocks.constraints", "blocks.robot",
@@ -286,7 +289,7 @@ ALLOWED = {
                              "diagrams.fig1"},
     "diagrams.cli": {"diagrams", "diagrams.export", "diagrams.ssp", "diagrams.fig1",
                      "diagrams.cases.section7", "diagrams.cases.panda", "diagrams.cases.robot",
-                     "fmus"},
+                     "diagrams.linear", "fmus"},
     "fmus": {"blocks", "blocks.robot"},
 }
 

@@ -73,6 +73,11 @@ class DiscreteDerivative(Block):
         prev = np.zeros(self.n) if self.x0 is None else self.x0
         return np.concatenate([[0.0 if self.x0 is None else 1.0], prev])
 
+    def symbolic_state_from(self, x: np.ndarray | None) -> np.ndarray:
+        """A numeric state (as a run holds it) in the symbolic layout [started, u_{k-1}]."""
+        return np.concatenate([[0.0], np.zeros(self.n)]) if x is None else \
+            np.concatenate([[1.0], np.asarray(x, float).ravel()])
+
     def symbolic_output(self, t: Any, x: Any, u: list[Any]) -> Any:
         return ca.if_else(x[0] > 0, (u[0] - x[1:]) / self._T, ca.DM.zeros(self.n))
 

@@ -98,6 +98,11 @@ class NullSpace(Block):
     def symbolic_state_at(self, u0: list[np.ndarray]) -> np.ndarray:
         return svd_null_basis(np.asarray(self.jacobian(u0[0]), float)).ravel()
 
+    def symbolic_state_from(self, x: _Basis | None) -> np.ndarray | None:
+        """A numeric state (q, J†, B) as the symbolic one: B's first n - m columns, row by row
+        (None before the first tick)."""
+        return None if x is None else np.asarray(x[2], float)[:, : self.n - self.m].ravel()
+
     def _symbolic_step(self, x: Any, q: Any) -> tuple[Any, Any]:
         k = self.n - self.m
         J = ca.reshape(ca.reshape(self.jacobian(q), -1, 1), self.m, self.n)
