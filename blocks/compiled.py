@@ -33,15 +33,18 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .cache import CacheEntryWarning, discard, fetch, key_of
+from .cache import CacheEntryWarning, discard, fetch, key_of, verify
+from .csplit import compile_parallel
 
-__all__ = ["CompiledFunction", "c_compiler", "cache_dir", "compiler_flags", "jit_compile",
-           "jit_key"]
+__all__ = ["CompiledFunction", "c_compiler", "cache_dir", "compile_jobs", "compiler_flags",
+           "is_cached", "jit_compile", "jit_key"]
 
 #: Functions with at least this many SX instructions are compiled to machine code.
 JIT_MIN_INSTRUCTIONS = 300
 #: Flags handed to the C compiler (part of every cache key).
 CFLAGS = ("-O2", "-fPIC", "-shared")
+#: A generated C file is split into one unit per this many bytes (at most one per core).
+SPLIT_BYTES = 200_000
 _jit_memo: dict[str, ca.Function] = {}
 _jit_failed: dict[str, str] = {}  # key -> why this function's compilation failed
 _cc_versions: dict[str, str] = {}
@@ -91,6 +94,38 @@ def c_compiler() -> tuple[str, str]:
     return cc, _cc_versions[cc]
 
 
+def compile_jobs() -> int:
+    """How many processes one build (or `diagrams.forked.run_forked`) may run:
+    ``SMCOSIM_JOBS``, else the cores this process may use.
+
+    Raises
+    ------
+    ValueError
+        For an ``SMCOSIM_JOBS`` that is not a whole number >= 1.
+    """
+    env = os.environ.get("SMCOSIM_JOBS")
+    if env:
+        if not env.isdigit() or int(env) < 1:
+            raise ValueError(f"SMCOSIM_JOBS must be a whole number of processes >= 1, got "
+                             f"{env!r}")
+        return int(env)
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:
+        return max(1, os.cpu_count() or 1)
+
+
+def is_cached(fn: ca.Function) -> bool:
+    """True when ``fn``'s compiled library is in the cache and verifies (no C to compile);
+    False also when there is no C compiler."""
+    try:
+        cc, cc_version = c_compiler()
+    except OSError:
+        return False
+    key = jit_key(fn, cc, cc_version)
+    return key in _jit_memo or verify(cache_dir() / f"smc_{key}.so") is None
+
+
 def jit_key(fn: ca.Function, cc: str, cc_version: str) -> str:
     """Cache key of ``fn`` compiled by ``cc``: hashes the serialized function, the CasADi
     version, the compiler's path and version text, and the flags (`compiler_flags`)."""
@@ -105,9 +140,11 @@ def _build_shared_library(fn: ca.Function, name: str, cc: str, part: Path) -> No
         cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
         cg.add(fcopy)
         cg.generate(tmp + os.sep)
-        source = str(Path(tmp) / f"{name}.c")
-        subprocess.run([cc, *compiler_flags(), source, "-o", str(part), "-lm"],
-                       check=True, capture_output=True)
+        c_file = Path(tmp) / f"{name}.c"
+        # a large file (a fused diagram) is compiled as several units at once, one per core
+        parts = min(compile_jobs(), 1 + c_file.stat().st_size // SPLIT_BYTES)
+        compile_parallel(c_file, part, cc, [f for f in compiler_flags() if f != "-shared"],
+                         parts)
 
 
 def _load(fn: ca.Function, key: str, cc: str, cc_version: str) -> ca.Function:

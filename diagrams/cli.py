@@ -1,6 +1,7 @@
 """The ``smcosim`` command: run the Section 7 case study, build the PUMA-560 FMU.
 
-``smcosim run --out DIR [--case NAME] [--plant native|fmu] [--fmu PATH] [--debug]``
+``smcosim run --out DIR [--case NAME] [--plant native|fmu] [--fmu PATH]
+[--mode auto|compiled|interpreted] [--debug]``
     Runs a case (`diagrams.registry`; default ``section7``: the Fig. 1 loop in the Section
     7.3 conditions; ``--case panda``: the same study on the Franka Panda, docs/panda.md)
     with a progress bar and writes
@@ -8,7 +9,9 @@
     all at once (`diagrams.outfolder`). ``--fmu PATH`` runs a given plant FMU (model
     exchange, parameters ``q0[i]``) instead of the native model or the project's own FMU.
     An interrupted (Ctrl-C) or failed run writes nothing into DIR; what it computed goes to
-    ``DIR.partial/results.npz``.
+    ``DIR.partial/results.npz``. ``--mode auto`` (the default) runs the diagram compiled
+    (`diagrams.compiled`) when it traces and a C compiler is there, else interpreted, and
+    says which on stderr and in ``summary.json`` (``mode``); ``compare`` takes it too.
 ``smcosim run --robot ROBOT.urdf --task TASK.toml --out DIR``
     The same study on a robot of one's own, placed by a task file (docs/own_robot.md): the
     same figures, ``summary.json`` (with a ``robot`` entry: how every value was chosen) and
@@ -129,7 +132,7 @@ def _run(args: argparse.Namespace) -> int:
                                                             None),) if e is not None])
     try:
         report = run(stage.path, plant=plant, integrator=args.integrator,
-                     progress=args.progress)
+                     progress=args.progress, mode=args.mode)
     except BaseException as exc:
         stage.discard()
         if isinstance(exc, interrupted):
@@ -141,7 +144,19 @@ def _run(args: argparse.Namespace) -> int:
         raise
     out = stage.commit()
     sys.stdout.write(report.replace(str(stage.path), str(out)))
+    _say_mode("run", out / "summary.json", args.mode)
     return 0
+
+
+def _say_mode(cmd: str, summary: Path, asked: str) -> None:
+    """One stderr line: which simulator ran (``summary.json``'s ``mode``)."""
+    import json
+
+    try:
+        used = json.loads(summary.read_text()).get("mode", "?")
+    except (OSError, ValueError):
+        return
+    sys.stderr.write(f"smcosim {cmd}: ran {used} (--mode {asked})\n")
 
 
 def _sweep(args: argparse.Namespace) -> int:
@@ -152,6 +167,8 @@ def _sweep(args: argparse.Namespace) -> int:
         spec = SweepSpec.from_toml(args.spec)
         if args.keep_results:
             spec.keep_results = True
+        if args.mode is not None:  # the target's own `mode` parameter (docs/sweeps.md)
+            spec.fixed["mode"] = args.mode
         rep = run_sweep(spec, args.out, scheduler=args.scheduler, workers=args.workers,
                         progress=None if args.progress else False,
                         retry_failed=args.retry_failed, only=args.point)
@@ -180,6 +197,8 @@ def _add_sweep_parser(sub: Any) -> None:
     sw.add_argument("--point", type=int, action="append", default=None,
                     help="run only this point index (repeatable), e.g. to rerun one seed")
     sw.add_argument("--keep-results", action="store_true", help="save each point's results")
+    sw.add_argument("--mode", choices=("auto", "compiled", "interpreted"), default=None,
+                    help="pass mode= to the target (the Section 7 studies: auto by default)")
     sw.add_argument("--retry-failed", action="store_true", help="rerun failed points")
     sw.add_argument("--no-progress", dest="progress", action="store_false",
                     help="no progress bar")
@@ -223,7 +242,7 @@ def _compare(args: argparse.Namespace) -> int:
     build, analyse = _compare_case(args.case)
     stage = StagedFolder(args.out)
     try:
-        runs = run_variants(build, analyse, names, t_max=args.t_max)
+        runs = run_variants(build, analyse, names, t_max=args.t_max, mode=args.mode)
         write_comparison(runs, stage.path, args.case)
     except BaseException as exc:
         stage.discard()
@@ -234,11 +253,18 @@ def _compare(args: argparse.Namespace) -> int:
     for n, r in runs.items():
         s = r.analysis.summary
         held = sum(bool(c["holds"]) for c in s["claims"])
+        how = r.analysis.results.metadata.get("mode", "interpreted")
         sys.stdout.write(f"{n:9s} finished={s['finished']} t={s['t_finish']:.4f} s, "
                          f"{held}/{len(s['claims'])} claims hold, wall {r.wall_s:.1f} s "
-                         "(timed)\n")
+                         f"({how}{', timed' if r.block_us else ''})\n")
     sys.stdout.write(f"wrote comparison.json, comparison.md and comparison.png to {out}\n")
     return 0
+
+
+def _add_mode(cmd: Any) -> None:
+    cmd.add_argument("--mode", choices=("auto", "compiled", "interpreted"), default="auto",
+                     help="auto (default): compiled C when the diagram traces and a C "
+                          "compiler is there, else interpreted; or force one")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -252,6 +278,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--fmu", default=None, metavar="PATH",
                      help="run this plant FMU (model exchange; input tau, outputs q, qd)")
     run.add_argument("--integrator", choices=("rk4", "solve_ivp"), default="rk4")
+    _add_mode(run)
     run.add_argument("--case", default=None,
                      help="a registered case (smcosim cases): section7 (default, the PUMA-560), "
                           "panda, or one a package adds")
@@ -273,6 +300,7 @@ def _parser() -> argparse.ArgumentParser:
     cmp.add_argument("--variants", default="fixed,adaptive,qp",
                      help="comma-separated subset of fixed,adaptive,qp")
     cmp.add_argument("--t-max", type=float, default=60.0, help="give up after this, s")
+    _add_mode(cmp)
     cmp.add_argument("--debug", action="store_true", help="show tracebacks")
     cmp.set_defaults(func=_compare)
     _add_sweep_parser(sub)

@@ -50,3 +50,29 @@ class Progress:
         if self._shown:
             sys.stderr.write("\n")
             sys.stderr.flush()
+
+
+class Status:
+    """One line on stderr for a step with no bar (compiling C): what it does, then how long
+    it took.
+
+    Parameters
+    ----------
+    message : str
+        What the step does, e.g. ``"compiling the diagram to C"``.
+    enabled : bool or None
+        None: only when stderr is a terminal.
+    """
+
+    def __init__(self, message: str, enabled: bool | None = None) -> None:
+        self.enabled = sys.stderr.isatty() if enabled is None else bool(enabled)
+        self._t0 = time.perf_counter()
+        if self.enabled:
+            sys.stderr.write(f"{message} ...")
+            sys.stderr.flush()
+
+    def close(self, outcome: str = "done") -> None:
+        """End the line with ``outcome`` and the seconds it took."""
+        if self.enabled:
+            sys.stderr.write(f" {outcome} in {time.perf_counter() - self._t0:.1f} s\n")
+            sys.stderr.flush()

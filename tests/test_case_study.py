@@ -121,6 +121,7 @@ FRICTION_LAW_CHANGED = ("torque_peak", "torque_peak_after")
 def _without_wall_time(summary: dict) -> dict:
     out = dict(summary)
     assert out.pop("wall_s_simulation") > 0  # measured wall time: differs from run to run
+    assert out.pop("mode", "compiled") in ("compiled", "interpreted")  # which simulator ran
     return out
 
 

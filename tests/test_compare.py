@@ -99,7 +99,7 @@ def test_qp_keeps_the_joint_speeds_and_tool_point_within_limits(example):
 
 
 def test_cli_compare_writes_the_files(runs, tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr(compare, "run_variants", lambda build, analyse, names, t_max: {
+    monkeypatch.setattr(compare, "run_variants", lambda build, analyse, names, t_max, mode: {
         n: runs[n] for n in names})
     assert cli.main(["compare", "--out", str(tmp_path), "--variants", "fixed,qp"]) == 0
     data = json.loads((tmp_path / "comparison.json").read_text())

@@ -115,7 +115,7 @@ def test_robot_loop_compiled_equals_interpreted():
 def case():
     from diagrams.cases.section7.case_study import run_case_study
 
-    return run_case_study(progress=False)  # the shared, cached Section 7 run
+    return run_case_study(progress=False, mode="interpreted")  # cached for the session
 
 
 @pytest.mark.parametrize("law", ["pca.law", "rrs.law"])

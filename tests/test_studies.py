@@ -142,7 +142,8 @@ def test_gain_study_point_equals_a_fresh_build_of_its_parameters():
         study = GainStudy(t_max=0.8, mode="interpreted")
         study({"u_SMp": 0.05, "u_SMb": 50.0}, 0)  # another point first, on the same diagram
         got = study({"u_SMp": 0.3, "u_SMb": 2.0}, 0)
-        ref = run_case_study(Section7Params(u_SMp=0.3, u_SMb=2.0), t_max=0.8, cache=False)
+        ref = run_case_study(Section7Params(u_SMp=0.3, u_SMb=2.0), t_max=0.8, cache=False,
+                             mode="interpreted")
     mine = {k: v for k, v in got.summary.items() if k != "study"}
     assert json.dumps(mine, default=str) == json.dumps(ref.summary, default=str)
     np.testing.assert_array_equal(got.results["robot.q"], ref.results["robot.q"])

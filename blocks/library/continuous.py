@@ -6,7 +6,6 @@ from collections.abc import Callable
 from typing import Any
 
 import casadi as ca
-import control
 import numpy as np
 
 from ..core import Block, Input, Output, ParameterError, check_array, check_callable, check_size
@@ -31,6 +30,8 @@ class StateSpace(Block):
 
     def __init__(self, sys: Any, *, x0: Any = None) -> None:
         super().__init__(period=None)
+        import control  # deferred: importing python-control takes ~2 s (scipy.signal, pyplot)
+
         try:
             ss = control.ss(*sys) if isinstance(sys, tuple) else control.ss(sys)
         except (TypeError, ValueError) as exc:

@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, NamedTuple
 
 import casadi as ca
-import control
 import numpy as np
 
 from ..core import (
@@ -24,18 +23,53 @@ from ..core import (
 
 __all__ = ["DiscreteLTI", "FirstOrderLowPass", "ButterworthLowPass2"]
 
+
+def _control() -> Any:
+    """python-control, imported on first use (its import takes ~2 s: scipy.signal, pyplot)."""
+    import control
+
+    return control
+
+
 #: The discretisation methods of ``control.sample_system`` a `DiscreteLTI` accepts.
 METHODS = ("zoh", "foh", "impulse", "tustin", "bilinear", "euler", "backward_diff", "matched")
 
 
+class _Continuous(NamedTuple):
+    """A continuous (A, B, C, D) of this module's own filters (no python-control object)."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    dt: float | None = None
+
+
+def _zoh(sys: _Continuous, T: float) -> _Continuous:
+    """ZOH discretisation exactly as ``control.sample_system`` computes it (scipy's
+    ``cont2discrete``: the exponential of [[A, B], [0, 0]] T), without importing control."""
+    from scipy.linalg import expm
+
+    A, B = (np.asarray(m, float) for m in (sys.A, sys.B))
+    n, m = B.shape
+    em = np.vstack((np.hstack((A, B)), np.zeros((m, n + m))))
+    ms = expm(T * em)[:n, :]
+    return _Continuous(ms[:, :n], ms[:, n:], np.asarray(sys.C, float),
+                       np.asarray(sys.D, float), T)
+
+
 def _discrete_ss(sys: Any, T: float, method: str) -> Any:
     """``sys`` as a discrete state space of period ``T`` (sampled if continuous)."""
+    if isinstance(sys, _Continuous) and method == "zoh":
+        return _zoh(sys, T)
+    if isinstance(sys, _Continuous):
+        sys = _control().ss(sys.A, sys.B, sys.C, sys.D)
     try:
-        ss = control.ss(sys)
+        ss = _control().ss(sys)
     except (TypeError, ValueError) as exc:
         raise ParameterError(f"DiscreteLTI: parameter 'sys' is not a system: {exc}") from exc
     if ss.dt in (None, 0):
-        return control.sample_system(ss, T, method=method)
+        return _control().sample_system(ss, T, method=method)
     if not np.isclose(ss.dt, T):
         raise ParameterError(f"DiscreteLTI: parameter 'sys': system dt={ss.dt} differs "
                              f"from period {T}")
@@ -193,7 +227,8 @@ class FirstOrderLowPass(DiscreteLTI):
         a = check_cutoff("FirstOrderLowPass", alpha, period)
         n = check_size("FirstOrderLowPass", "n", n)
         x0 = check_broadcast("FirstOrderLowPass", "x0", x0, n).reshape(1, n)
-        sys = control.ss([[-a]], [[a]], [[1.0]], [[0.0]])  # the state is f itself
+        sys = _Continuous(np.array([[-a]]), np.array([[a]]), np.array([[1.0]]),
+                          np.array([[0.0]]))  # the state is f itself
         super().__init__(sys, period=period, channels=n, updated_output=True, x0=x0)
         self.alpha = a
 
@@ -215,7 +250,7 @@ class ButterworthLowPass2(DiscreteLTI):
     def __init__(self, alpha: float, n: int = 3, *, period: Any, x0: Any = None) -> None:
         a = check_cutoff("ButterworthLowPass2", alpha, period)
         n = check_size("ButterworthLowPass2", "n", n)
-        sys = control.ss([[0.0, 1.0], [-a * a, -np.sqrt(2) * a]], [[0.0], [a * a]],
-                         [[1.0, 0.0]], [[0.0]])
+        sys = _Continuous(np.array([[0.0, 1.0], [-a * a, -np.sqrt(2) * a]]),
+                          np.array([[0.0], [a * a]]), np.array([[1.0, 0.0]]), np.array([[0.0]]))
         super().__init__(sys, period=period, channels=n, updated_output=True, x0=x0)
         self.alpha = a

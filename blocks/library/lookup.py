@@ -12,7 +12,6 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
-from scipy.interpolate import PPoly, interp1d, make_interp_spline
 
 from ..core import Block, Input, Output, ParameterError, check_array, check_choice, check_size
 
@@ -85,6 +84,8 @@ class LookupTable(Block):
                 "'hold' or 'error'")
         self._lo, self._hi = float(bp[0]), float(bp[-1])
         fill = "extrapolate" if extrapolate == "linear" else np.nan
+        from scipy.interpolate import interp1d  # deferred: scipy.interpolate takes ~1 s
+
         self._f = interp1d(bp, self.values, kind=kind, bounds_error=False, fill_value=fill,
                            assume_sorted=True)
 
@@ -168,6 +169,8 @@ def _next(table: LookupTable, q: Any) -> Any:
 def _cubic(table: LookupTable, q: Any) -> Any:
     """scipy's not-a-knot cubic B-spline (``make_interp_spline(k=3)``) as its piecewise
     polynomial, each piece in Horner form; the end pieces extend beyond the table."""
+    from scipy.interpolate import PPoly, make_interp_spline
+
     pp = PPoly.from_spline(make_interp_spline(table.breakpoints, table.values, k=3,
                                               check_finite=False))
     keep = np.flatnonzero(np.diff(pp.x) > 0)  # the spline's knots repeat at the ends

@@ -23,15 +23,15 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from blocks.compiled import CompiledFunction
+from blocks.compiled import CompiledFunction, compile_jobs, is_cached
 from blocks.core import Block
 from blocks.symbolic import has_stream
 
 from ..diagram import Diagram
-from ..errors import BaseTickWarning, DiagramError, NonFiniteValueError
+from ..errors import BaseTickWarning, DiagramError, NonFiniteValueError, SimulationInterrupted
 from ..logs import run_metadata, summarize_blocks
 from ..plan import Plan
-from ..progress import Progress
+from ..progress import Progress, Status
 from ..results import Results
 from ..simulator import Simulator
 from .fuse import Layout, hyperperiod_function, resolve_tunable, symbolic_predicate
@@ -170,7 +170,12 @@ class CompiledSimulator:
         if key not in self._chunks:
             t1 = _time.perf_counter()
             self.build_s["trace"] += t1 - t0
+            note = None if is_cached(chunk) else Status(
+                f"compiling the diagram to C ({compile_jobs()} process(es); cached for later "
+                "runs)", self.progress)
             fn = CompiledFunction(chunk, jit=True)
+            if note is not None:
+                note.close()
             self.build_s["compile"] = _time.perf_counter() - t1
             self._chunks[key] = _Chunk(fn, log, self._n_hyper, stop_slot, stop_py)
         self._memo[memo] = self._chunks[key]
@@ -263,6 +268,12 @@ class _Run:
         except NonFiniteValueError as exc:
             exc.results = self._results(exc.k, _time.perf_counter() - start, "error")
             raise
+        except KeyboardInterrupt:  # every tick before k0 is stored: keep them
+            t = k0 * float(sim.base)
+            raise SimulationInterrupted(
+                f"run interrupted at t={t:.6g} s; the results of the {k0} completed tick(s) "
+                "are in .results", None, t, {},
+                self._results(k0, _time.perf_counter() - start, "interrupted")) from None
         finally:
             bar.close()
         res = self._results(last + 1, _time.perf_counter() - start, reason)

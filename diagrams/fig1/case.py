@@ -25,13 +25,10 @@ from typing import Any
 
 import numpy as np
 
-from diagrams.protocol import SimulatorProtocol
 from diagrams.results import jsonable
-from diagrams.simulator import Simulator
 
 from .analysis import Fig1Analysis
 from .claims import claims
-from .figures import write_all
 from .spray import SprayLayout, check_spray_task
 
 __all__ = ["CaseStudy", "run_case", "run_and_write", "write_and_report", "write_outputs"]
@@ -109,7 +106,21 @@ class CaseStudy(Fig1Analysis):
         """Write this run's figures into ``out`` (the spray task's Figs 5-12,
         `diagrams.fig1.figures.write_all`); a case with figures of its own overrides this,
         with `check` and `summary` (``run_case(..., analysis=ThatClass)``)."""
+        from .figures import write_all  # matplotlib: imported only to draw
+
         return write_all(self, out)
+
+    def figure_tasks(self, out: Path) -> tuple[dict[str, Path], list[Callable[[], Any]]]:
+        """The figures' paths and one task per figure drawing it (`write_outputs` spreads them
+        over processes, `diagrams.forked`); a case that overrides `write_figures` gets one
+        task calling it in this process (the first task runs in the caller)."""
+        if type(self).write_figures is not CaseStudy.write_figures:
+            paths: dict[str, Path] = {}
+            return paths, [lambda: paths.update(self.write_figures(out))]
+        from .figures import FIGURES, figure_tasks
+
+        paths = {key: out / f"{key}.png" for key in FIGURES}
+        return paths, figure_tasks(self, paths)
 
 
 def memo_key(params: Any, plant: Any, t_max: float, integrator: str,
@@ -127,7 +138,7 @@ def memo_key(params: Any, plant: Any, t_max: float, integrator: str,
 
 def run_case(build: Callable[..., Any], params: Any = None, plant: Any = "native",
              t_max: float = 60.0, progress: bool | None = None, integrator: str = "rk4",
-             cache: bool = True, mode: str = "interpreted",
+             cache: bool = True, mode: str = "auto",
              analysis: type[CaseStudy] | None = None) -> CaseStudy:
     """Build a case with ``build``, run it until λ reaches its end; analyse it and measure
     the claims.
@@ -145,40 +156,45 @@ def run_case(build: Callable[..., Any], params: Any = None, plant: Any = "native
         Give up (and say so in the summary) if λ has not reached 2π by then, s.
     progress : bool, optional
         Progress bar (default: on a terminal).
-    mode : {"interpreted", "compiled"}
-        `diagrams.Simulator`, or `diagrams.compiled.CompiledSimulator` (docs/compiled.md).
+    mode : {"auto", "compiled", "interpreted"}
+        `diagrams.compiled.CompiledSimulator` whenever the diagram traces and a C compiler
+        is there (``"auto"``, with an `InterpretedFallbackWarning` when not), always
+        (``"compiled"``) or never (``"interpreted"``: `diagrams.Simulator`); see
+        `diagrams.compiled.choose_simulator`. ``results.metadata["mode"]`` and the written
+        ``summary.json`` say which ran.
     cache : bool
-        Reuse a run of this process with the same parameters, plant, ``t_max``, integrator
-        and ``build`` (keyed on all their values; a Block plant is never reused).
+        Reuse a run of this process with the same parameters, plant, ``t_max``, integrator,
+        mode and ``build`` (keyed on all their values; a Block plant is never reused).
     analysis : type, optional
         The case's own analysis: a `CaseStudy` subclass whose `check`, `summary` and
         `write_figures` say what it needs, what it claims and what it draws (default
         `CaseStudy`, the spray task's).
     """
+    from diagrams.compiled.choose import check_mode, choose_simulator, run_chosen
+
     study = CaseStudy if analysis is None else analysis
     if not (isinstance(study, type) and issubclass(study, CaseStudy)):
         raise TypeError(f"run_case: 'analysis' must be a CaseStudy subclass, got {analysis!r}")
-    if mode not in ("interpreted", "compiled"):
-        raise ValueError(f"mode must be 'interpreted' or 'compiled', got {mode!r}")
-    key = (memo_key(params, plant, t_max, integrator if mode == "interpreted"
-                     else f"{integrator} compiled", build) if cache else None)
-    if key is not None and analysis is not None:
-        key += f" {study.__module__}.{study.__qualname__}"
+    check_mode(mode)
+
+    def key_of(m: str) -> str | None:
+        key = memo_key(params, plant, t_max, f"{integrator} {m}", build) if cache else None
+        if key is not None and analysis is not None:
+            key += f" {study.__module__}.{study.__qualname__}"
+        return key
+
+    key = key_of(mode)
     if key is not None and key in RUNS:
         return RUNS[key]
     model = build(params, plant=plant)
     study.check(model)  # what the figures need, before any time is spent
-    if mode == "compiled":
-        from diagrams.compiled import CompiledSimulator
-
-        if integrator != "rk4":
-            raise ValueError(f"the compiled mode integrates with rk4, not {integrator!r}")
-        sim: SimulatorProtocol = CompiledSimulator(model.diagram, progress=progress)
-    else:
-        sim = Simulator(model.diagram, integrator=integrator, progress=progress)
     lam_end = model.lam_end
-    res = sim.run(t_max, until=("lam.lam", lambda v: v[0] >= lam_end),
-                  progress_of=("lam.lam", lambda v: v[0] / lam_end))
+    until = ("lam.lam", lambda v: v[0] >= lam_end)
+    progress_of = ("lam.lam", lambda v: v[0] / lam_end)
+    chosen = choose_simulator(model.diagram, mode, integrator, progress, until, progress_of)
+    res = run_chosen(chosen, model.diagram, t_max, until, progress_of, integrator, progress)
+    res.metadata["mode"] = chosen.mode
+    res.metadata["mode_reason"] = chosen.reason
     res.metadata["params"] = model.params.to_dict()
     res.metadata["plant"] = plant if isinstance(plant, str) else str(plant) \
         if isinstance(plant, os.PathLike) else type(plant).__name__
@@ -186,19 +202,31 @@ def run_case(build: Callable[..., Any], params: Any = None, plant: Any = "native
     res.summary["case_study"] = case.summary
     if key is not None:
         RUNS[key] = case
+        if mode == "auto":  # the same run as the mode it chose
+            RUNS.setdefault(key_of(chosen.mode), case)
     return case
 
 
-def write_outputs(case: CaseStudy, out: Path, plant: str) -> dict[str, Any]:
-    """Write the figures, ``results.npz`` and ``summary.json`` of ``case`` into ``out``.
+def write_outputs(case: CaseStudy, out: Path, plant: str, jobs: int | None = None
+                  ) -> dict[str, Any]:
+    """Write the figures, ``results.npz`` and ``summary.json`` of ``case`` into ``out``; the
+    figures and ``results.npz`` over ``jobs`` processes (`diagrams.forked.run_forked`; None:
+    one per core).
 
-    Returns the summary as written (with ``wall_s_simulation`` and ``plant`` added).
+    Returns the summary as written (with ``wall_s_simulation``, ``plant`` and ``mode``, the
+    simulator that ran: ``"compiled"`` or ``"interpreted"``, added).
     """
-    paths = case.write_figures(out)
-    case.results.save(out / "results.npz")
-    summary = dict(case.summary)
+    from diagrams.forked import run_forked
+
+    summary = dict(case.summary)  # computed once, before the processes fork
+    case.signals  # noqa: B018  (the figures' signals too)
     summary["wall_s_simulation"] = case.results.metadata["wall_s"]
     summary["plant"] = plant
+    summary["mode"] = case.results.metadata.get("mode", "interpreted")
+    out.mkdir(parents=True, exist_ok=True)
+    paths, tasks = case.figure_tasks(out)
+    tasks.insert(1, lambda: case.results.save(out / "results.npz"))
+    run_forked(tasks, jobs)
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=jsonable))
     summary["_figures"] = len(paths)
     return summary
@@ -207,8 +235,8 @@ def write_outputs(case: CaseStudy, out: Path, plant: str) -> dict[str, Any]:
 def run_and_write(build: Callable[..., Any], out: Path, params: Any = None,
                   plant: Any = "native", integrator: str = "rk4",
                   progress: bool | None = None, **kwargs: Any) -> str:
-    """`run_case` (``kwargs``: its other options, e.g. ``analysis``), then `write_and_report`
-    into ``out``; returns the report for stdout."""
+    """`run_case` (``kwargs``: its other options, e.g. ``analysis``, ``mode``), then
+    `write_and_report` into ``out``; returns the report for stdout."""
     t0 = time.perf_counter()
     case = run_case(build, params, plant=plant, progress=progress, integrator=integrator,
                     **kwargs)
@@ -225,7 +253,8 @@ def write_and_report(case: CaseStudy, out: Path, plant: Any, wall: float) -> str
     held = sum(c["holds"] for c in summary["claims"])
     return (
         f"case study: lambda reached 2*pi at t = {summary['t_finish']:.4f} s "
-        f"({summary['steps']} ticks, {case.results.metadata['wall_s']:.2f} s simulation, "
+        f"({summary['steps']} ticks, {case.results.metadata['wall_s']:.2f} s simulation "
+        f"{summary['mode']}, "
         f"{wall:.2f} s with post-processing)\n"
         f"claims of Section 7.4: {held} of {len(summary['claims'])} hold (see summary.json)\n"
         f"wrote {summary['_figures']} figures, results.npz and summary.json to {out}\n"

@@ -38,7 +38,6 @@ from typing import Any
 import numpy as np
 
 from ..profile import time_blocks
-from ..simulator import Simulator
 from .analysis import held, sigma_along
 from .builder import Fig1Model
 from .variants import use_adaptive_gains, use_qp
@@ -69,33 +68,40 @@ class VariantRun:
 
 
 def run_variant(name: str, build: Callable[[], Fig1Model], analyse: Callable[..., Any],
-                t_max: float = 60.0, timed: bool = True, **options: Any) -> VariantRun:
+                t_max: float = 60.0, timed: bool = True, mode: str = "auto",
+                **options: Any) -> VariantRun:
     """Build the case (``build()``), make it variant ``name``, run it, analyse it.
 
-    ``timed``: time every block (`diagrams.profile`; slows the run). ``options`` go to the
-    variant's edit (e.g. ``margin`` of `use_adaptive_gains`, ``solver`` of `use_qp`). The
-    run's warnings (e.g. the bound monitor's) are kept in the record, not shown.
+    ``timed``: time every block (`diagrams.profile`; slows the run; interpreted runs only).
+    ``mode``: `diagrams.compiled.choose_simulator`'s (``"auto"``: compiled when the variant
+    traces; the QP does not, and runs interpreted). ``options`` go to the variant's edit (e.g.
+    ``margin`` of `use_adaptive_gains`, ``solver`` of `use_qp`). The run's warnings (e.g. the
+    bound monitor's, or the interpreted fallback's) are kept in the record, not shown.
     """
+    from ..compiled.choose import choose_simulator
+
     if name not in VARIANTS:
         raise KeyError(f"compare: no variant {name!r}; variants: {list(VARIANTS)}")
     model = VARIANTS[name](build(), **options) if options else VARIANTS[name](build())
-    sim = Simulator(model.diagram, progress=False)
-    costs = time_blocks(sim) if timed else dict
     end = model.lam_end
+    until = ("lam.lam", lambda v: v[0] >= end)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
+        chosen = choose_simulator(model.diagram, mode, progress=False, until=until)
+        costs = time_blocks(chosen.sim) if timed and chosen.mode == "interpreted" else dict
         t0 = time.perf_counter()
-        res = sim.run(t_max, until=("lam.lam", lambda v: v[0] >= end))
+        res = chosen.sim.run(t_max, until=until)
         wall = time.perf_counter() - t0
+    res.metadata["mode"] = chosen.mode
     analysis = analyse(model, res)
     return VariantRun(name, model, analysis, wall, costs(), [str(w.message) for w in caught])
 
 
 def run_variants(build: Callable[[], Fig1Model], analyse: Callable[..., Any],
                  names: tuple[str, ...] = tuple(VARIANTS), t_max: float = 60.0,
-                 timed: bool = True) -> dict[str, VariantRun]:
+                 timed: bool = True, mode: str = "auto") -> dict[str, VariantRun]:
     """`run_variant` for each of ``names``."""
-    return {n: run_variant(n, build, analyse, t_max, timed) for n in names}
+    return {n: run_variant(n, build, analyse, t_max, timed, mode) for n in names}
 
 
 def _group(name: str) -> str:
@@ -156,9 +162,14 @@ def _costs(run: VariantRun) -> dict[str, Any]:
     pca = {k: v for k, v in run.block_us.items() if k.startswith("pca.")}
     rrs = {k: v for k, v in run.block_us.items() if k.startswith("rrs.")}
     ticks = int(run.analysis.results.metadata["ticks"])
+    if not run.block_us:  # not timed (compiled, or timed=False): no cost to report
+        return {"pca_us_per_tick": None, "rrs_us_per_tick": None, "per_block_us": {},
+                "wall_s_instrumented": None, "wall_us_per_tick_instrumented": None,
+                "wall_s": run.wall_s, "mode": run.analysis.results.metadata.get("mode")}
     return {"pca_us_per_tick": sum(pca.values()), "rrs_us_per_tick": sum(rrs.values()),
             "per_block_us": {**pca, **rrs}, "wall_s_instrumented": run.wall_s,
-            "wall_us_per_tick_instrumented": run.wall_s / max(ticks, 1) * 1e6}
+            "wall_us_per_tick_instrumented": run.wall_s / max(ticks, 1) * 1e6,
+            "wall_s": run.wall_s, "mode": run.analysis.results.metadata.get("mode")}
 
 
 def record(run: VariantRun) -> dict[str, Any]:

@@ -21,12 +21,14 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from ..forked import run_forked
+
 if TYPE_CHECKING:
     from .case import CaseStudy
 
 __all__ = [
     "fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "fig11", "fig12",
-    "FIGURES", "write_all",
+    "FIGURES", "figure_tasks", "write_all",
 ]
 
 DPI = 120
@@ -381,8 +383,10 @@ FIGURES: dict[str, Callable[[CaseStudy], Figure]] = {
 }
 
 
-def write_all(case: CaseStudy, out_dir: str | Path, dpi: int = DPI) -> dict[str, Path]:
-    """Write ``fig05.png`` ... ``fig12.png`` into ``out_dir`` (created if needed).
+def write_all(case: CaseStudy, out_dir: str | Path, dpi: int = DPI,
+              jobs: int | None = 1) -> dict[str, Path]:
+    """Write ``fig05.png`` ... ``fig12.png`` into ``out_dir`` (created if needed), over
+    ``jobs`` processes (`diagrams.forked.run_forked`; None: one per core).
 
     Returns
     -------
@@ -391,9 +395,14 @@ def write_all(case: CaseStudy, out_dir: str | Path, dpi: int = DPI) -> dict[str,
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    paths = {}
-    for key, make in FIGURES.items():
-        fig = make(case)
-        paths[key] = out / f"{key}.png"
-        fig.savefig(paths[key], dpi=dpi)
+    paths = {key: out / f"{key}.png" for key in FIGURES}
+    run_forked(figure_tasks(case, paths, dpi), jobs)
     return paths
+
+
+def figure_tasks(case: CaseStudy, paths: dict[str, Path], dpi: int = DPI
+                 ) -> list[Callable[[], None]]:
+    """One task per figure: draw it and save it as ``paths[key]`` (for `run_forked`)."""
+    def task(key: str) -> Callable[[], None]:
+        return lambda: FIGURES[key](case).savefig(paths[key], dpi=dpi)
+    return [task(key) for key in paths]

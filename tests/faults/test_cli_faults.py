@@ -133,14 +133,17 @@ def test_a_finished_run_replaces_the_old_out_whole(monkeypatch, tmp_path, capsys
 
 # ----------------------------------------------------------------------------- Ctrl-C
 def test_sigint_mid_run_leaves_out_old_and_partial_results_where_stated(tmp_path):
-    """A real SIGINT to a real `smcosim run` once the simulation runs (its progress bar shows)."""
+    """A real SIGINT to a real `smcosim run` once the simulation runs (its progress bar shows;
+    interpreted, whose run lasts long enough to be interrupted; the compiled run's interrupt
+    is tests/test_run_modes.py's)."""
     out = tmp_path / "out"
     out.mkdir()
     (out / "summary.json").write_text("old complete result")
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     proc = subprocess.Popen([sys.executable, "-m", "diagrams.cli", "run", "--out", str(out),
-                             "--progress"], cwd=ROOT, env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, preexec_fn=sigint_default)
+                             "--progress", "--mode", "interpreted"], cwd=ROOT, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            preexec_fn=sigint_default)
     seen = b""
     deadline = time.monotonic() + 240
     while b"t=" not in seen and time.monotonic() < deadline:  # the bar: "... t=   0.123 s"

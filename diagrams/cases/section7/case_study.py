@@ -25,20 +25,21 @@ _memo = _case.RUNS
 
 
 def _memo_key(params: Section7Params | None, plant: Any, t_max: float,
-              integrator: str) -> str | None:
+              integrator: str, mode: str = "auto") -> str | None:
     """The memo key of a Section 7 run (None and `Section7Params()` are the same run)."""
     prm = params if params is not None else Section7Params()
-    return _case.memo_key(prm, plant, t_max, integrator, build_section7)
+    return _case.memo_key(prm, plant, t_max, f"{integrator} {mode}", build_section7)
 
 
 def run_case_study(params: Section7Params | None = None, plant: Any = "native",
                    t_max: float = 60.0, progress: bool | None = None,
-                   integrator: str = "rk4", cache: bool = True, mode: str = "interpreted"
+                   integrator: str = "rk4", cache: bool = True, mode: str = "auto"
                    ) -> CaseStudy:
     """Build and run the Section 7 case study; analyse it and measure the claims.
 
     `diagrams.fig1.case.run_case` with `build_section7` (see there for the parameters);
-    ``params`` defaults to Section 7.3.
+    ``params`` defaults to Section 7.3. ``mode="auto"`` runs it compiled whenever a C
+    compiler is there (`diagrams.compiled.choose_simulator`).
     """
     prm = params if params is not None else Section7Params()
     return run_case(build_section7, prm, plant=plant, t_max=t_max, progress=progress,

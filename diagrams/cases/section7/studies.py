@@ -9,10 +9,11 @@ link 6, friction, sensor noise, initial joint error) while the controller keeps 
 model. Both return the run's `CaseStudy` with a ``study`` section added to its summary: the
 numbers the studies plot (`study_numbers`).
 
-Both run compiled by default (``mode="compiled"``, docs/compiled.md): what a point changes is
-a tunable parameter of the compiled diagram (the amplitudes; the plant's perturbation
-``theta``), an initial state (q0) or a stream (the sensor noise drawn from the seed), so one
-compiled diagram serves every point. ``mode="interpreted"`` runs `diagrams.Simulator`.
+Both run compiled by default (``mode="auto"``: compiled whenever a C compiler is there,
+`diagrams.compiled.choose_simulator`; docs/compiled.md): what a point changes is a tunable
+parameter of the compiled diagram (the amplitudes; the plant's perturbation ``theta``), an
+initial state (q0) or a stream (the sensor noise drawn from the seed), so one compiled
+diagram serves every point. ``mode="interpreted"`` runs `diagrams.Simulator`.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from blocks import NoisyZeroOrderHold
 from blocks.core import check_choice, check_positive, check_vector
 from blocks.robot import PerturbedRobotPlant
 from diagrams.compiled import CompiledSimulator
+from diagrams.compiled.choose import choose_simulator
 from diagrams.errors import NonFiniteValueError
 from diagrams.fig1 import Fig1Model, build_fig1
 from diagrams.fig1.analysis import SIGNALS
@@ -84,8 +86,8 @@ def study_numbers(case: CaseStudy) -> dict[str, Any]:
     return out
 
 
-#: The studies' run modes.
-MODES = ("compiled", "interpreted")
+#: The studies' run modes (`diagrams.compiled.choose_simulator`'s).
+MODES = ("auto", "compiled", "interpreted")
 
 
 class _LamReached:
@@ -111,10 +113,10 @@ class StudySimulator:
 
     def __init__(self, model: Fig1Model, mode: str, tunable: list[str]) -> None:
         self.diagram = model.diagram
-        self.sim: SimulatorProtocol = (
-            CompiledSimulator(model.diagram, progress=False, tunable=tunable)
-            if mode == "compiled" else Simulator(model.diagram, progress=False))
         self.until = ("lam.lam", _LamReached(model.lam_end))
+        self.sim: SimulatorProtocol = choose_simulator(
+            model.diagram, mode, progress=False, until=self.until,
+            progress_of=("lam.lam", None), tunable=tunable).sim
         self._interpreted: Simulator | None = None
 
     def run(self, t_max: float) -> Any:
@@ -148,7 +150,7 @@ def run_model(model: Fig1Model, sim: StudySimulator, t_max: float, plant: str) -
 class _Section7Target:
     """Shared: the Section 7 models, built once from the fixed parameters."""
 
-    def __init__(self, t_max: float = 60.0, mode: str = "compiled", **fixed: Any) -> None:
+    def __init__(self, t_max: float = 60.0, mode: str = "auto", **fixed: Any) -> None:
         self.t_max = check_positive(type(self).__name__, "t_max", t_max)
         self.mode = check_choice(type(self).__name__, "mode", mode, MODES)
         self.base = Section7Params(**fixed).validate()
@@ -173,13 +175,13 @@ class GainStudy(_Section7Target):
     ----------
     t_max : float
         Stop each run here if λ has not reached 2π, s (a small value for short test sweeps).
-    mode : {"compiled", "interpreted"}
+    mode : {"auto", "compiled", "interpreted"}
         Compiled: one compiled diagram per T_s, the amplitudes its tunable parameters.
     **fixed
         Any other `Section7Params` field, the same for every point.
     """
 
-    def __init__(self, t_max: float = 60.0, mode: str = "compiled", **fixed: Any) -> None:
+    def __init__(self, t_max: float = 60.0, mode: str = "auto", **fixed: Any) -> None:
         super().__init__(t_max, mode, **fixed)
         self._models: dict[float, tuple[Fig1Model, Any]] = {}
 
@@ -216,7 +218,7 @@ class RobustnessStudy(_Section7Target):
     """
 
     def __init__(self, t_max: float = 60.0, noise_q: float = 0.0, noise_qd: float = 0.0,
-                 mode: str = "compiled", **fixed: Any) -> None:
+                 mode: str = "auto", **fixed: Any) -> None:
         super().__init__(t_max, mode, **fixed)
         chain = self.task.chain
         self.q0 = np.concatenate([np.asarray(self.base.q0, float), [0.0]])

@@ -1,0 +1,121 @@
+"""Compiling one CasADi-generated C file as several translation units, in parallel.
+
+A fused diagram's C (`diagrams.compiled`) is one file of tens of thousands of lines: the
+block functions (``static int casadi_fN(...)``), then the functions that chain them and the
+exported API. The C compiler uses one core per file, so `split_c` cuts it into ``parts``
+files of about equal size: each repeats the file's head (macros, sparsity patterns, the small
+helpers, made ``static``) and declares every ``casadi_fN``; the block functions are spread
+over the files, made non-static with hidden visibility (resolved inside the shared library,
+never exported). `compile_parallel` compiles the parts at once and links them. The code of
+every function is unchanged, so the library computes the same numbers as the one-file build.
+
+A file whose layout is not the one expected (anything but functions, comments and blank
+lines between the head and the API) is not split: `split_c` returns None and the caller
+compiles it whole.
+"""
+
+from __future__ import annotations
+
+import re
+import subprocess
+from collections.abc import Sequence
+from pathlib import Path
+
+__all__ = ["compile_parallel", "split_c"]
+
+_FUNC = re.compile(r"^static int (casadi_f\d+)\((.*)\) \{$")
+_HELPER = re.compile(r"^(casadi_real|casadi_int|void|int) casadi_\w+\(")
+_HIDDEN = '__attribute__((visibility("hidden"))) int'
+
+
+def split_c(text: str, parts: int) -> list[str] | None:
+    """``text`` (one CasADi-generated C file) as ``parts`` C files, or None (see module)."""
+    lines = text.split("\n")
+    first = next((i for i, ln in enumerate(lines) if _FUNC.match(ln)), None)
+    if first is None or parts < 2:
+        return None
+    while first > 0 and lines[first - 1].startswith("/*"):
+        first -= 1  # the function's comment goes with it
+    head = [("static " + ln) if _HELPER.match(ln) else ln for ln in lines[:first]]
+    funcs: list[tuple[str, list[str]]] = []  # (name, lines)
+    protos: list[str] = []
+    i, pending = first, []
+    while i < len(lines):
+        ln = lines[i]
+        m = _FUNC.match(ln)
+        if m:
+            end = lines.index("}", i)
+            body = [f"{_HIDDEN} {m.group(1)}({m.group(2)}) {{", *lines[i + 1:end + 1]]
+            funcs.append((m.group(1), pending + body))
+            protos.append(f"{_HIDDEN} {m.group(1)}({m.group(2)});")
+            i, pending = end + 1, []
+        elif ln.startswith("/*") and ln.endswith("*/") or not ln.strip():
+            pending.append(ln)
+            i += 1
+        elif ln.startswith("CASADI_SYMBOL_EXPORT"):
+            break
+        else:
+            return None  # something this splitter does not know: compile the file whole
+    tail = pending + lines[i:]
+    if len(funcs) < parts:
+        return None
+    bins: list[list[str]] = [[] for _ in range(parts)]
+    sizes = [0] * parts
+    for _, body in sorted(funcs, key=lambda f: -len(f[1])):  # largest first, to the lightest
+        k = sizes.index(min(sizes))
+        bins[k] += body
+        sizes[k] += len(body)
+    decl = ["", *protos, ""]
+    out = ["\n".join(head + decl + bins[0] + tail)]
+    out += ["\n".join(_without_exports(head) + decl + b) for b in bins[1:]]
+    if "#ifdef __cplusplus" in text:  # the head opens extern "C" {: close it in the others
+        for k in range(1, parts):
+            out[k] += "\n#ifdef __cplusplus\n} /* extern \"C\" */\n#endif\n"
+    return out
+
+
+def _without_exports(head: list[str]) -> list[str]:
+    """The head without its exported definitions (they stay in the first unit only)."""
+    out, skipping = [], False
+    for ln in head:
+        if skipping:
+            skipping = ln != "}"
+        elif ln.startswith("CASADI_SYMBOL_EXPORT"):
+            skipping = not ln.endswith("}")
+        else:
+            out.append(ln)
+    return out
+
+
+def compile_parallel(c_file: Path, out: Path, cc: str, flags: Sequence[str], parts: int
+                     ) -> None:
+    """Compile ``c_file`` into the shared library ``out``, split into ``parts`` units compiled
+    at once (`split_c`), or whole when it does not split.
+
+    Raises
+    ------
+    subprocess.CalledProcessError
+        When the compiler or the linker fails (its stderr attached).
+    """
+    pieces = split_c(c_file.read_text(), parts)
+    if pieces is None:
+        subprocess.run([cc, *flags, "-shared", str(c_file), "-o", str(out), "-lm"], check=True,
+                       capture_output=True)
+        return
+    objs, procs = [], []
+    for k, src in enumerate(pieces):
+        part = c_file.with_name(f"{c_file.stem}_part{k}.c")
+        part.write_text(src)
+        obj = part.with_suffix(".o")
+        objs.append(str(obj))
+        procs.append(subprocess.Popen([cc, *flags, "-c", str(part), "-o", str(obj)],
+                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE))
+    failed = None
+    for p in procs:
+        _, err = p.communicate()
+        if p.returncode and failed is None:
+            failed = subprocess.CalledProcessError(p.returncode, p.args, stderr=err)
+    if failed is not None:
+        raise failed
+    subprocess.run([cc, *flags, "-shared", *objs, "-o", str(out), "-lm"], check=True,
+                   capture_output=True)

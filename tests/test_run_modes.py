@@ -1,0 +1,141 @@
+"""Fast by default: ``mode="auto"`` picks the compiled simulator when it can and says so, falls
+back to the interpreted one with a warning naming why; a compiled run interrupted keeps its
+completed ticks; figures and files are written over forked processes; the paper's filters are
+discretised without python-control, to the same bits."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import warnings
+from pathlib import Path
+
+import control
+import numpy as np
+import pytest
+
+from blocks.core import NotTraceableError
+from blocks.library.filters import _Continuous, _zoh
+from diagrams import SimulationInterrupted, Simulator
+from diagrams.compiled import CompiledSimulator
+from diagrams.compiled.choose import InterpretedFallbackWarning, choose_simulator
+from diagrams.forked import TaskFailed, run_forked
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _reference(extra: int = 0):
+    spec = importlib.util.spec_from_file_location("bench_core", ROOT / "bench" / "core.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod.reference_diagram(extra)
+
+
+def test_auto_compiles_a_traceable_diagram_and_gives_the_interpreted_logs():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no fallback warning
+        chosen = choose_simulator(_reference(), "auto", progress=False)
+    assert chosen.mode == "compiled" and isinstance(chosen.sim, CompiledSimulator)
+    assert chosen.sim.prepare().fn.fn.is_a("External")  # really machine code
+    rc = chosen.sim.run(1.0)
+    ri = Simulator(_reference(), progress=False).run(1.0)
+    assert rc.metadata["mode"] == "compiled"
+    assert np.abs(rc["plant.y"] - ri["plant.y"]).max() < 1e-12
+
+
+def test_auto_falls_back_with_a_warning_naming_the_block():
+    d = _reference()
+    d.blocks["ref"].fn = math.sin  # refuses CasADi symbols
+    with pytest.warns(InterpretedFallbackWarning, match="'ref'.*TimeFunction"):
+        chosen = choose_simulator(d, "auto", progress=False)
+    assert chosen.mode == "interpreted" and isinstance(chosen.sim, Simulator)
+    assert "ref" in chosen.reason
+    assert chosen.sim.run(0.01).metadata["ticks"] == 21
+    with pytest.raises(NotTraceableError, match="'ref'"):
+        choose_simulator(d, "compiled", progress=False)
+
+
+def test_auto_without_a_c_compiler_or_with_another_integrator_runs_interpreted(monkeypatch):
+    with pytest.warns(InterpretedFallbackWarning, match="integrator 'solve_ivp'"):
+        assert choose_simulator(_reference(), "auto", "solve_ivp").mode == "interpreted"
+    with pytest.raises(ValueError, match="rk4, not 'solve_ivp'"):
+        choose_simulator(_reference(), "compiled", "solve_ivp")
+    monkeypatch.setenv("CC", str(ROOT / "no-such-compiler"))
+    with pytest.warns(InterpretedFallbackWarning, match="no-such-compiler"):
+        assert choose_simulator(_reference(), "auto").mode == "interpreted"
+    assert choose_simulator(_reference(), "interpreted").mode == "interpreted"
+    with pytest.raises(ValueError, match="'auto', 'compiled', 'interpreted'.*'fast'"):
+        choose_simulator(_reference(), "fast")
+
+
+def test_an_interrupted_compiled_run_keeps_its_completed_ticks():
+    sim = CompiledSimulator(_reference(), progress=False, chunk_ticks=1000)
+    chunk = sim.prepare()
+    calls = []
+    real = chunk.fn.trigger
+
+    def trigger():
+        calls.append(1)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        real()
+    chunk.fn.trigger = trigger
+    try:
+        with pytest.raises(SimulationInterrupted, match="2000 completed tick") as info:
+            sim.run(10.0)
+    finally:
+        del chunk.fn.trigger
+    res = info.value.results
+    assert res.metadata["ticks"] == 2000 and res.metadata["stop_reason"] == "interrupted"
+    full = sim.run(10.0)
+    np.testing.assert_array_equal(res["plant.y"], full["plant.y"][:2000])
+
+
+def _write(path: Path, text: str) -> None:
+    path.write_text(text)
+
+
+def test_run_forked_runs_every_task_once_and_reports_a_child_failure(tmp_path):
+    tasks = [lambda i=i: _write(tmp_path / f"t{i}.txt", str(i)) for i in range(5)]
+    run_forked(tasks, jobs=2)
+    assert sorted(p.read_text() for p in tmp_path.glob("t*.txt")) == list("01234")
+
+    def boom() -> None:
+        raise ValueError("figure 9 has no data")
+    with pytest.raises(TaskFailed, match="ValueError: figure 9 has no data"):
+        run_forked([lambda: None, boom], jobs=2)  # boom goes to the child
+    with pytest.raises(ValueError, match="figure 9"):
+        run_forked([boom, lambda: None], jobs=1)  # in this process: raised as it is
+
+
+@pytest.mark.parametrize("alpha, period", [(30.0, 0.005), (7.3, 0.0005), (100.0, 0.01)])
+def test_paper_filters_discretised_as_python_control_does(alpha, period):
+    second = _Continuous(np.array([[0.0, 1.0], [-alpha**2, -np.sqrt(2) * alpha]]),
+                         np.array([[0.0], [alpha**2]]), np.array([[1.0, 0.0]]),
+                         np.array([[0.0]]))
+    first = _Continuous(np.array([[-alpha]]), np.array([[alpha]]), np.array([[1.0]]),
+                        np.array([[0.0]]))
+    for sys in (second, first):
+        ref = control.sample_system(control.ss(sys.A, sys.B, sys.C, sys.D), period, "zoh")
+        got = _zoh(sys, period)
+        for m in "ABCD":
+            assert np.array_equal(np.asarray(getattr(ref, m)), getattr(got, m)), m
+        assert got.dt == period
+
+
+def test_auto_repeats_interpreted_a_run_stopped_by_a_non_finite_compiled_bound():
+    """More active constraints than the compiled u+ closed forms: auto reruns interpreted."""
+    from diagrams import NonFiniteValueError
+    from diagrams.compiled.choose import Chosen, run_chosen
+
+    class Stops:
+        def run(self, t_end, until=None, progress_of=None):
+            raise NonFiniteValueError("non-finite value in output 'rrs.law.bound' of block "
+                                      "'rrs.law' at t=1 s (compiled mode)", "rrs.law", 1.0)
+
+    chosen = Chosen(Stops(), "compiled", "test", "auto")
+    with pytest.warns(InterpretedFallbackWarning, match="repeated interpreted"):
+        res = run_chosen(chosen, _reference(), 0.01)
+    assert chosen.mode == "interpreted" and res.metadata["ticks"] == 21
+    with pytest.raises(NonFiniteValueError):  # asked for compiled: no fallback
+        run_chosen(Chosen(Stops(), "compiled", "test", "compiled"), _reference(), 0.01)
