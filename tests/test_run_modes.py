@@ -139,3 +139,38 @@ def test_auto_repeats_interpreted_a_run_stopped_by_a_non_finite_compiled_bound()
     assert chosen.mode == "interpreted" and res.metadata["ticks"] == 21
     with pytest.raises(NonFiniteValueError):  # asked for compiled: no fallback
         run_chosen(Chosen(Stops(), "compiled", "test", "compiled"), _reference(), 0.01)
+
+
+def test_split_compile_gives_the_same_library_as_the_whole_file(tmp_path):
+    """A generated file of several functions compiled as 2 units at once: same outputs, bit
+    for bit, as the file compiled whole; a file of unknown layout is not split."""
+    import casadi as ca
+
+    from blocks.compiled import c_compiler
+    from blocks.csplit import compile_parallel, split_c
+
+    x = ca.SX.sym("x", 3)
+    parts = [ca.Function(f"g{i}", [x], [ca.sin(x * (i + 1)) + ca.cos(x) ** i]) for i in range(4)]
+    X = ca.MX.sym("X", 3)
+    y = X
+    for g in parts:
+        y = g(y) + X
+    whole_fn = ca.Function("chained", [X], [y])
+    cg = ca.CodeGenerator("chained.c", {"with_header": False})
+    cg.add(whole_fn)
+    cg.generate(str(tmp_path) + "/")
+    c_file = tmp_path / "chained.c"
+    pieces = split_c(c_file.read_text(), 2)
+    assert pieces is not None and len(pieces) == 2
+    assert all("casadi_f" in p for p in pieces)
+    assert split_c("int main(void) { return 0; }\n", 2) is None
+    cc, _ = c_compiler()
+    outs = {}
+    for n in (1, 2):
+        so = tmp_path / f"lib{n}.so"
+        compile_parallel(c_file, so, cc, ["-O2", "-fPIC"], n)
+        f = ca.external("chained", str(so))
+        outs[n] = np.asarray(f(ca.DM([0.1, -0.7, 2.3]))).ravel()
+    assert np.array_equal(outs[1], outs[2])
+    want = np.asarray(whole_fn(ca.DM([0.1, -0.7, 2.3]))).ravel()
+    assert np.abs(outs[1] - want).max() < 1e-12
