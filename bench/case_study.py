@@ -13,7 +13,12 @@ alternating with the interpreted ones: ``compiled_wall_s`` (median), ``compiled_
 ``compiled_per_tick_us``, and once ``compiled_trace_s`` and ``compiled_compile_s`` (C
 generation, compilation and loading; only the load when the library is cached).
 
-    python bench/case_study.py [--runs 3] [--json]
+``--drake-python PATH`` also runs `bench/drake_reference.py` (bench/core.py's reference loop
+built from Drake's C++ systems only) with that interpreter, once before and once after the
+timed runs, and reports ``drake_cpp_per_tick_us`` (the median of both) and
+``compiled_vs_drake_cpp_tick`` (this run's compiled µs per tick / Drake's).
+
+    python bench/case_study.py [--runs 3] [--json] [--drake-python PATH]
 """
 
 from __future__ import annotations
@@ -21,8 +26,10 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
+import subprocess
 import time
 import warnings
+from pathlib import Path
 
 from diagrams import Simulator
 from diagrams.cases.section7 import build_section7
@@ -59,6 +66,15 @@ def timed_runs(runs: int) -> dict[str, float]:
             "compiled_compile_s": fast.build_s["compile"]}
 
 
+def drake_per_tick(python: str, runs: int = 5) -> float:
+    """µs per tick of Drake's all-C++ reference loop (bench/drake_reference.py)."""
+    script = Path(__file__).with_name("drake_reference.py")
+    done = subprocess.run([python, str(script), "--runs", str(runs)], capture_output=True,
+                          text=True, check=True)
+    out = json.loads(done.stdout)
+    return out["wall_s"] / out["ticks"] * 1e6
+
+
 def per_block() -> dict[str, float]:
     model = build_section7()
     sim = Simulator(model.diagram, progress=False)
@@ -71,9 +87,18 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--drake-python", metavar="PATH",
+                    help="an interpreter with pydrake: also time Drake's all-C++ loop")
     args = ap.parse_args()
     warnings.simplefilter("ignore")  # the run's BoundWarning is a result, not a bench concern
+    drake = [drake_per_tick(args.drake_python)] if args.drake_python else []
     out = timed_runs(args.runs)
+    if args.drake_python:
+        drake.append(drake_per_tick(args.drake_python))
+        out["drake_cpp_per_tick_us"] = statistics.median(drake)
+        out["drake_cpp_per_tick_us_each"] = drake
+        out["compiled_vs_drake_cpp_tick"] = (out["compiled_per_tick_us"]
+                                             / out["drake_cpp_per_tick_us"])
     wall, best, ticks = out["wall_s"], out["wall_best_s"], out["ticks"]
     out["per_tick_us"] = wall / ticks * 1e6
     out["per_block_us"] = blocks = per_block()
@@ -86,6 +111,11 @@ def main() -> None:
     print(f"compiled mode: wall {out['compiled_wall_s']:.3f} s (best "
           f"{out['compiled_wall_best_s']:.3f} s), {out['compiled_per_tick_us']:.1f} µs per tick; "
           f"trace {out['compiled_trace_s']:.2f} s, compile {out['compiled_compile_s']:.2f} s, once")
+    if args.drake_python:
+        print(f"Drake's all-C++ reference loop: {out['drake_cpp_per_tick_us']:.2f} µs per tick "
+              f"(before/after: {', '.join(f'{d:.2f}' for d in out['drake_cpp_per_tick_us_each'])}"
+              f"); compiled Section 7 / Drake = {out['compiled_vs_drake_cpp_tick']:.2f} "
+              "(target <= 0.5)")
     print("per block, µs per firing (instrumented run):")
     for k, v in blocks.items():
         print(f"  {k:28s} {v:8.2f}")

@@ -86,6 +86,7 @@ def test_an_interrupted_compiled_run_keeps_its_completed_ticks():
     finally:
         del chunk.fn.trigger
     res = info.value.results
+    assert isinstance(info.value.__cause__, KeyboardInterrupt)
     assert res.metadata["ticks"] == 2000 and res.metadata["stop_reason"] == "interrupted"
     full = sim.run(10.0)
     np.testing.assert_array_equal(res["plant.y"], full["plant.y"][:2000])

@@ -268,12 +268,12 @@ class _Run:
         except NonFiniteValueError as exc:
             exc.results = self._results(exc.k, _time.perf_counter() - start, "error")
             raise
-        except KeyboardInterrupt:  # every tick before k0 is stored: keep them
+        except KeyboardInterrupt as exc:  # every tick before k0 is stored: keep them
             t = k0 * float(sim.base)
             raise SimulationInterrupted(
                 f"run interrupted at t={t:.6g} s; the results of the {k0} completed tick(s) "
                 "are in .results", None, t, {},
-                self._results(k0, _time.perf_counter() - start, "interrupted")) from None
+                self._results(k0, _time.perf_counter() - start, "interrupted")) from exc
         finally:
             bar.close()
         res = self._results(last + 1, _time.perf_counter() - start, reason)
