@@ -132,7 +132,7 @@ def _run(args: argparse.Namespace) -> int:
                                                             None),) if e is not None])
     try:
         report = run(stage.path, plant=plant, integrator=args.integrator,
-                     progress=args.progress, mode=args.mode)
+                     progress=args.progress, **_mode_option(run, args.mode))
     except BaseException as exc:
         stage.discard()
         if isinstance(exc, interrupted):
@@ -146,6 +146,19 @@ def _run(args: argparse.Namespace) -> int:
     sys.stdout.write(report.replace(str(stage.path), str(out)))
     _say_mode("run", out / "summary.json", args.mode)
     return 0
+
+
+def _mode_option(run: Any, mode: str) -> dict[str, str]:
+    """``{"mode": mode}`` for a case's ``run`` that takes it; a case whose ``run`` has no
+    ``mode`` parameter runs as it is (only the default ``--mode auto`` is accepted for it)."""
+    import inspect
+
+    params = inspect.signature(run).parameters.values()
+    if any(p.name == "mode" or p.kind is p.VAR_KEYWORD for p in params):
+        return {"mode": mode}
+    if mode != "auto":
+        raise _UsageError(f"--mode {mode}: this case's run() takes no mode")
+    return {}
 
 
 def _say_mode(cmd: str, summary: Path, asked: str) -> None:
