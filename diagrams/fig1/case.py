@@ -119,6 +119,7 @@ class CaseStudy(Fig1Analysis):
             return paths, [lambda: paths.update(self.write_figures(out))]
         from .figures import FIGURES, figure_tasks
 
+        self.signals  # noqa: B018  (computed once here, before `run_forked` forks)
         paths = {key: out / f"{key}.png" for key in FIGURES}
         return paths, figure_tasks(self, paths)
 
@@ -219,7 +220,6 @@ def write_outputs(case: CaseStudy, out: Path, plant: str, jobs: int | None = Non
     from diagrams.forked import run_forked
 
     summary = dict(case.summary)  # computed once, before the processes fork
-    case.signals  # noqa: B018  (the figures' signals too)
     summary["wall_s_simulation"] = case.results.metadata["wall_s"]
     summary["plant"] = plant
     summary["mode"] = case.results.metadata.get("mode", "interpreted")
