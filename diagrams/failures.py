@@ -30,6 +30,7 @@ from .logs import Log, check_output_value
 from .plan import Plan
 from .progress import Progress
 from .schedule import Entry, Tick
+from .snapshot import SnapshotError
 
 __all__ = ["PredicateFailure", "RunState", "block_failure", "failure", "finalize_all", "listed",
            "recorded_warnings", "stopped"]
@@ -51,6 +52,9 @@ class RunState:
     tick: Tick | None = None  # the tick function that raised
     entry: tuple[Entry, str] | None = None  # the block and method running at tick 0
     reason: str = "t_end"
+    k0: int = 0  # the first tick (a run from a snapshot starts after tick 0)
+    marks: list[int] = field(default_factory=list)  # snapshot at the start of these ticks
+    taken: list[Any] = field(default_factory=list)  # the snapshots taken
 
     @property
     def log(self) -> Log:
@@ -125,7 +129,7 @@ def stopped(r: RunState, stop: StopSimulation) -> None:
 def failure(plan: Plan, r: RunState, exc: BaseException) -> BaseException:
     """What to raise for ``exc``: a `SimulationError` naming the place, with the results;
     a `SimulationInterrupted` on Ctrl-C; ``exc`` itself when it is not a run failure."""
-    if isinstance(exc, DiagramError):
+    if isinstance(exc, (DiagramError, SnapshotError)):
         return exc
     if isinstance(exc, KeyboardInterrupt):
         return SimulationInterrupted(

@@ -20,7 +20,7 @@ Drake):
 The pieces live in their own modules: the schedule and the compiled tick functions
 (`diagrams.schedule`), the logs (`diagrams.logs`), the continuous step
 (`diagrams.integration`), tick 0 and its checks (`diagrams.firsttick`), the blame when a run
-ends early (`diagrams.failures`).
+ends early (`diagrams.failures`), the snapshots a run continues from (`diagrams.snapshot`).
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 import sys
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from fractions import Fraction
 from typing import Any
 
@@ -37,7 +37,7 @@ import numpy as np
 from blocks.core import StopSimulation
 
 from .context import Context
-from .diagram import Diagram, FlatDiagram
+from .diagram import Diagram
 from .errors import BaseTickWarning, SimulationError
 from .events import EVENT_TOL, EventStepper
 from .failures import (
@@ -54,7 +54,8 @@ from .logs import CHECK_EVERY, Log, check_log_size, summarize_blocks
 from .plan import Plan
 from .progress import Progress
 from .results import Results
-from .schedule import Entry, Schedule, Tick, compile_tick
+from .schedule import Entry, Tick, compile_tick
+from .snapshot import Snapshot, SnapshotError, check_saveable
 
 __all__ = ["Simulator"]
 
@@ -126,13 +127,10 @@ class Simulator:
         self.context: Context | None = None
         #: the results of the last run (None before the first)
         self.results: Results | None = None
+        #: the snapshots the last run took (``run(..., snapshot_at=[...])``), in time order
+        self.snapshots: list[Snapshot] = []
 
-    # -- the plan, by its old names ---------------------------------------------------------
-    @property
-    def flat(self) -> FlatDiagram:
-        """The flattened diagram."""
-        return self.plan.flat
-
+    # -- the plan and the last run's context, by their old names --------------------------
     @property
     def base(self) -> Fraction:
         """The base tick, s."""
@@ -144,29 +142,10 @@ class Simulator:
         return self.plan.entries
 
     @property
-    def schedule(self) -> Schedule:
-        """The rate groups and tick patterns."""
-        return self.plan.schedule
-
-    @property
     def hyper(self) -> int:
         """The hyperperiod, ticks."""
         return self.plan.hyper
 
-    @property
-    def names(self) -> list[str]:
-        """The leaf blocks' names in evaluation order."""
-        return self.plan.flat.order
-
-    def port_label(self, slot: int) -> str:
-        """The name of an output slot for messages (`Plan.port_label`)."""
-        return self.plan.port_label(slot)
-
-    def exposed_as(self, slot: int) -> str:
-        """The exposed name of an output slot for messages (`Plan.exposed_as`)."""
-        return self.plan.exposed_as(slot)
-
-    # -- state ------------------------------------------------------------------------------
     @property
     def k(self) -> int:
         """Ticks completed by the last run (0 before any)."""
@@ -204,9 +183,29 @@ class Simulator:
         return ctx
 
     # -- running ----------------------------------------------------------------------------
+    def snapshot(self) -> Snapshot:
+        """The complete state at the end of the last run (`diagrams.snapshot.Snapshot`), to
+        continue it with ``run(t_end, start=snapshot)``.
+
+        Raises
+        ------
+        SnapshotError
+            No run yet, a run that ended inside a tick (an error, a block's stop), or a block
+            whose state cannot be saved (named; an FMU is closed at the end of a run: take
+            its snapshots during the run, ``run(..., snapshot_at=[t])``).
+        """
+        ctx = self.context
+        if ctx is None or not ctx.between_ticks:
+            raise SnapshotError(f"{self.plan.name}: no run ended between two ticks to take a "
+                                "snapshot of (run first; a run that failed or that a block "
+                                "stopped ends inside a tick)")
+        return ctx.snapshot()
+
     def run(self, t_end: float, until: Probe | None = None,
-            progress_of: Probe | None = None) -> Results:
-        """Run from t = 0 (every state reset) until ``t_end`` or until ``until`` holds.
+            progress_of: Probe | None = None, *, start: Snapshot | None = None,
+            snapshot_at: Sequence[float] = ()) -> Results:
+        """Run from t = 0 (every state reset), or from the snapshot ``start``, until
+        ``t_end`` or until ``until`` holds.
 
         Parameters
         ----------
@@ -217,6 +216,14 @@ class Simulator:
         progress_of : (str, callable), optional
             ``("block.port", fraction)``: what the progress bar shows (default: t / t_end),
             e.g. ``("lam.lam", lambda v: v[0] / (2 * pi))`` for a run stopped by ``until``.
+        start : Snapshot, optional
+            Continue from it (a snapshot of this diagram, interpreted mode): the run goes on
+            with the tick after the snapshot's, every state as saved, the blocks'
+            parameters as they are now; its results hold the ticks it ran
+            (``metadata["start_tick"]``).
+        snapshot_at : sequence of float
+            Times (s) at the end of whose ticks (the last tick <= t) to take a snapshot;
+            kept in ``snapshots``.
 
         Returns
         -------
@@ -230,14 +237,29 @@ class Simulator:
         stop = self._probe("until", until)
         prog = self._probe("progress_of", progress_of)
         plan = self.plan
+        k0 = 0 if start is None else start.tick
+        if start is not None:
+            start.check_for(plan.fingerprint, plan.name, "interpreted")
+            if k_end < k0:
+                raise ValueError(f"run({t_end!r}, start=...): t_end is before the tick after "
+                                 f"the snapshot's (t = {start.time:.9g} s)")
+        marks = sorted({self._last_tick(t) + 1 for t in snapshot_at})
+        if marks and not k0 < marks[0] <= marks[-1] <= k_end + 1:
+            raise ValueError(f"snapshot_at={list(snapshot_at)!r}: every time must lie within "
+                             "the run (after its start, not after t_end)")
+        if marks or start is not None:
+            check_saveable(plan.entries)
         check_log_size(plan, self.log_slots, k_end, t_end, self.max_log_bytes)
         engine = {"integrator": self.integrator,
                   "options": {"method": self.method, "rtol": self.rtol, "atol": self.atol}}
         with recorded_warnings(sys._getframe(1)):
             ctx = self.reset()
-            ctx.log = Log(plan, self.log_slots, k_end, engine=engine)
+            if start is not None:
+                ctx.restore(start)
+            ctx.log = Log(plan, self.log_slots, k_end, k0, engine=engine)
             r = RunState(ctx, k_end, Progress(float(k_end * plan.base), self.progress), stop,
-                         prog)
+                         prog, k0=k0, marks=marks)
+            self.snapshots = r.taken
             try:
                 res = self._execute(r)
             finally:
@@ -265,7 +287,8 @@ class Simulator:
         try:
             try:
                 try:
-                    first_tick(self.plan, r)
+                    if r.k0 == 0:
+                        first_tick(self.plan, r)
                     self._loop(r)
                 except StopSimulation as stop:  # a normal end: everything logged is kept
                     stopped(r, stop)
@@ -300,9 +323,16 @@ class Simulator:
         step = ctx.continuous.step if ctx.derivs and events is None else None
         advance = ctx.advance
         h = float(base)
-        k, t, tick = 1, 0.0, None
+        k = max(r.k0, 1)
+        t, tick = (k - 1) * num / den, None
+        marks, taken = list(r.marks) + [-1], r.taken
+        mark = marks.pop(0)
         try:
             while True:
+                if k == mark:  # the end of tick k - 1: a snapshot asked for
+                    ctx.k, ctx.t = k, t
+                    taken.append(ctx.snapshot())
+                    mark = marks.pop(0)
                 if stop is not None:
                     try:
                         hit = pred(vals[stop_slot])
@@ -310,11 +340,13 @@ class Simulator:
                         raise PredicateFailure("until", stop[1], exc) from exc
                     if hit:
                         r.reason = f"until {stop[1]}"
+                        ctx.between_ticks = True
                         break
                 if ctx.stop_request is not None:  # a block stopped the run at this tick
                     stopped(r, ctx.stop_request)
                     break
                 if k > k_end:
+                    ctx.between_ticks = True
                     break
                 if step is not None:
                     advance(step(t, ctx.X), t)

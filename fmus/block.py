@@ -141,6 +141,7 @@ class FMUBlockBase(Block):
         self._label = f"FMU {p.name}"
         iface = md.coSimulation if self.mode == "cs" else md.modelExchange
         self.can_get_and_set_fmu_state = bool(getattr(iface, "canGetAndSetFMUstate", False))
+        self.can_serialize_fmu_state = bool(getattr(iface, "canSerializeFMUstate", False))
         by_name = self._by_name = {v.name: v for v in md.modelVariables}
         self._sizes = structural_sizes(md, parameters, by_name, where)
         self._in_bind = self._bind(inputs, "input", where)
@@ -282,6 +283,44 @@ class FMUBlockBase(Block):
         new = type(self)(**self._ctor)
         new.name = self.name
         return new
+
+    #: the block's own attributes a run depends on, saved in a snapshot (subclasses)
+    _run_attributes: tuple[str, ...] = ()
+
+    @property
+    def snapshot_unsupported(self) -> str | None:
+        """Why the FMU's state cannot be saved in a snapshot (None when it can)."""
+        if self.can_get_and_set_fmu_state and self.can_serialize_fmu_state:
+            return None
+        return (f"{self.name} ({self._label}): the FMU cannot save its state (its model "
+                "description does not declare canGetAndSetFMUstate and canSerializeFMUstate)")
+
+    def snapshot_state(self) -> dict[str, Any]:
+        """The FMU's state (``fmi2GetFMUstate`` + ``fmi2SerializeFMUstate``) and the block's
+        own run attributes, for a snapshot (`diagrams.snapshot`).
+
+        Raises
+        ------
+        FMUError
+            The FMU cannot save its state (its model description does not declare
+            ``canGetAndSetFMUstate`` and ``canSerializeFMUstate``), or it is not running.
+        """
+        if self.snapshot_unsupported is not None:
+            raise FMUError(self.snapshot_unsupported)
+        inst = self._need()
+        return {"fmu": inst.save_state(inst.time), "time": inst.time,
+                "event_mode": getattr(inst, "in_event_mode", None),
+                "own": {a: getattr(self, a) for a in self._run_attributes}}
+
+    def restore_snapshot_state(self, saved: dict[str, Any]) -> None:
+        """Set the FMU's state and the block's run attributes from `snapshot_state`."""
+        inst = self._need()
+        inst.load_state(saved["fmu"], saved["time"])
+        inst.time = saved["time"]
+        if saved["event_mode"] is not None:
+            inst.in_event_mode = saved["event_mode"]  # type: ignore[attr-defined]
+        for a, v in saved["own"].items():
+            setattr(self, a, v)
 
     @property
     def running(self) -> bool:

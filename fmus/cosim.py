@@ -65,6 +65,8 @@ class FMUCoSimulationBlock(FMUBlockBase):
         self._n_out = self._out_io.n
         self._stop: str | None = None
 
+    _run_attributes = ("_stop",)
+
     def _new_instance(self, label: str) -> FMUInstance:
         return FMUInstance(self._md, self._dir, "cs", label, self._debug)
 

@@ -105,7 +105,8 @@ def export_model_description(model_identifier: str, guid: str, names: dict[str, 
         "variableNamingConvention": "structured", "numberOfEventIndicators": "0"})
     ET.SubElement(root, "CoSimulation", {
         "modelIdentifier": model_identifier, "canHandleVariableCommunicationStepSize": "true",
-        "canGetAndSetFMUstate": "true", "canNotUseMemoryManagementFunctions": "false"})
+        "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "true",
+        "canNotUseMemoryManagementFunctions": "false"})
     used = sorted({u for k in ("y", "u") for u in units[k] if u})
     if used:
         ud = ET.SubElement(root, "UnitDefinitions")

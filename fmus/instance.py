@@ -352,6 +352,32 @@ class FMUInstance:
             return False
 
     # -- tear-down ----------------------------------------------------------------------------
+    def save_state(self, t: float) -> bytes:
+        """The FMU's whole state as bytes (``fmi2GetFMUstate``, ``fmi2SerializeFMUstate``)."""
+        if self.fmi3:
+            raise self.error("getFMUState", t, "saving the state of an FMI 3.0 FMU is not "
+                             "supported")
+        f = self.fmu
+        state = self._call("fmi2GetFMUstate", f.getFMUstate, t)
+        try:
+            return bytes(self._call("fmi2SerializeFMUstate",
+                                    lambda: f.serializeFMUstate(state), t))
+        finally:
+            f.freeFMUstate(state)
+
+    def load_state(self, data: bytes, t: float) -> None:
+        """Set the state `save_state` returned (``fmi2DeSerializeFMUstate``,
+        ``fmi2SetFMUstate``)."""
+        if self.fmi3:
+            raise self.error("setFMUState", t, "setting the state of an FMI 3.0 FMU is not "
+                             "supported")
+        f = self.fmu
+        state = self._call("fmi2DeSerializeFMUstate", lambda: f.deSerializeFMUstate(data), t)
+        try:
+            self._call("fmi2SetFMUstate", lambda: f.setFMUstate(state), t)
+        finally:
+            f.freeFMUstate(state)
+
     def _release_library(self) -> None:
         f = self.fmu
         if f is not None and getattr(f, "dll", None) is not None:

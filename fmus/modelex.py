@@ -150,6 +150,8 @@ class FMUModelExchangeBlock(FMUBlockBase):
                     or not self._in_disc.empty)
 
     # -- lifecycle ----------------------------------------------------------------------------
+    _run_attributes = ("_next_te", "_final", "_last_disc", "_pending_stop")
+
     def _new_instance(self, label: str) -> FMUModelInstance:
         return FMUModelInstance(self._md, self._dir, label, self._debug)
 

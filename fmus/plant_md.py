@@ -81,6 +81,7 @@ def plant_model_description(
             "modelIdentifier": model_identifier,
             "completedIntegratorStepNotNeeded": "true",
             "canGetAndSetFMUstate": "true",
+            "canSerializeFMUstate": "true",
         },
     )
     ET.SubElement(
@@ -90,6 +91,7 @@ def plant_model_description(
             "modelIdentifier": model_identifier,
             "canHandleVariableCommunicationStepSize": "true",
             "canGetAndSetFMUstate": "true",
+            "canSerializeFMUstate": "true",
         },
     )
     used = sorted({u for u in units.values() if u})

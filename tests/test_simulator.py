@@ -269,7 +269,7 @@ def test_discrete_block_samples_continuous_state_at_the_tick():
 def test_order_does_not_depend_on_insertion_order():
     fwd = Simulator(build_reference("blocks"))
     rev = Simulator(build_reference("blocks", reverse=True))
-    assert fwd.names == rev.names
+    assert fwd.plan.flat.order == rev.plan.flat.order
     a, b = fwd.run(2.0), rev.run(2.0)
     assert a.names == b.names
     for name in a.names:

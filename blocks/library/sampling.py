@@ -101,6 +101,18 @@ class NoisyZeroOrderHold(ZeroOrderHold):
             self._e = self.std * self._rng.standard_normal(self.n)
         return u[0] + self._e
 
+    def snapshot_state(self) -> dict[str, Any]:
+        """The noise generator's state and the last sample's noise (what a run depends on
+        outside ``x``), for a snapshot (`diagrams.snapshot`)."""
+        return {"rng": self._rng.bit_generator.state, "t_last": self._t_last,
+                "e": self._e.copy()}
+
+    def restore_snapshot_state(self, saved: dict[str, Any]) -> None:
+        """Continue the noise sequence where `snapshot_state` saved it."""
+        self._rng = np.random.default_rng(self._seed)
+        self._rng.bit_generator.state = saved["rng"]
+        self._t_last, self._e = float(saved["t_last"]), np.asarray(saved["e"], float)
+
     def symbolic_stream(self, count: int) -> np.ndarray:
         """The noise of the first ``count`` samples, shape (count, n): e_k = std · N(0, 1)
         from ``default_rng(seed)``, as `output` draws them (NumPy fills the array in the same

@@ -1,6 +1,6 @@
 /*
  * smcosim: the parts of an FMI 2.0 wrapper that do not depend on the model (logging, memory,
- * the FMU-state snapshot, status queries, the functions the project's FMUs do not support),
+ * the FMU-state snapshot and its serialization, status queries, the functions the project's FMUs do not support),
  * shared by the plant wrapper (smc_fmi2_plant.c) and the exported-diagram wrapper
  * (smc_fmi2_export.c).
  *
@@ -249,26 +249,58 @@ fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
     return fmi2OK;
 }
 
+/* A serialized FMU state: this header, then the Snapshot struct (plain data, no pointers). */
+#define SMC_STATE_MAGIC 0x534d4353u /* "SMCS" */
+typedef struct {
+    unsigned int magic;
+    unsigned int size; /* sizeof(Snapshot) of the FMU that wrote it */
+} SmcStateHead;
+
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size) {
-    (void)FMUstate;
-    (void)size;
-    return smc_error((Model *)c, "fmi2SerializedFMUstateSize: not supported");
+    SMC_CHECK(c, "fmi2SerializedFMUstateSize");
+    if (FMUstate == NULL || size == NULL)
+        return smc_error((Model *)c, "fmi2SerializedFMUstateSize: FMUstate or size is NULL");
+    *size = sizeof(SmcStateHead) + sizeof(Snapshot);
+    return fmi2OK;
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate,
                                  fmi2Byte serializedState[], size_t size) {
-    (void)FMUstate;
-    (void)serializedState;
-    (void)size;
-    return smc_error((Model *)c, "fmi2SerializeFMUstate: not supported");
+    Model *m = (Model *)c;
+    SmcStateHead h;
+    SMC_CHECK(c, "fmi2SerializeFMUstate");
+    if (FMUstate == NULL || serializedState == NULL)
+        return smc_error(m, "fmi2SerializeFMUstate: FMUstate or serializedState is NULL");
+    if (size < sizeof h + sizeof(Snapshot))
+        return smc_error(m, "fmi2SerializeFMUstate: a buffer of %lu bytes, the state needs %lu",
+                         (unsigned long)size, (unsigned long)(sizeof h + sizeof(Snapshot)));
+    h.magic = SMC_STATE_MAGIC;
+    h.size = (unsigned int)sizeof(Snapshot);
+    memcpy(serializedState, &h, sizeof h);
+    memcpy(serializedState + sizeof h, FMUstate, sizeof(Snapshot));
+    return fmi2OK;
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[],
                                    size_t size, fmi2FMUstate *FMUstate) {
-    (void)serializedState;
-    (void)size;
-    (void)FMUstate;
-    return smc_error((Model *)c, "fmi2DeSerializeFMUstate: not supported");
+    Model *m = (Model *)c;
+    SmcStateHead h;
+    Snapshot *s;
+    SMC_CHECK(c, "fmi2DeSerializeFMUstate");
+    if (serializedState == NULL || FMUstate == NULL)
+        return smc_error(m, "fmi2DeSerializeFMUstate: serializedState or FMUstate is NULL");
+    if (size != sizeof h + sizeof(Snapshot))
+        return smc_error(m, "fmi2DeSerializeFMUstate: %lu bytes, a state of this FMU has %lu",
+                         (unsigned long)size, (unsigned long)(sizeof h + sizeof(Snapshot)));
+    memcpy(&h, serializedState, sizeof h);
+    if (h.magic != SMC_STATE_MAGIC || h.size != (unsigned int)sizeof(Snapshot))
+        return smc_error(m, "fmi2DeSerializeFMUstate: not a state this FMU serialized");
+    s = (Snapshot *)(*FMUstate);
+    if (s == NULL) s = (Snapshot *)smc_alloc(m, 1, sizeof(Snapshot));
+    if (s == NULL) return smc_error(m, "fmi2DeSerializeFMUstate: out of memory");
+    memcpy(s, serializedState + sizeof h, sizeof(Snapshot));
+    *FMUstate = s;
+    return fmi2OK;
 }
 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[],
