@@ -27,7 +27,8 @@ import numpy as np
 
 from .outfolder import umask_mode
 
-__all__ = ["FORMAT", "FORMAT_VERSION", "Results", "ResultsFormatError", "jsonable"]
+__all__ = ["FORMAT", "FORMAT_VERSION", "Results", "ResultsFormatError", "jsonable",
+           "read_archive", "write_archive"]
 
 FORMAT = "smcosim-results"
 FORMAT_VERSION = 1
@@ -140,9 +141,6 @@ class Results:
         (`os.replace`), so an interrupted save never leaves a partial file at ``path``.
         Returns the path written (``.npz`` appended when missing).
         """
-        path = Path(path)
-        if path.suffix != ".npz":
-            path = path.with_name(path.name + ".npz")
         arrays = {f"sig:{k}": v for k, v in self._signals.items()}
         head = {
             "format": FORMAT,
@@ -155,17 +153,7 @@ class Results:
             "metadata": self.metadata,
             "summary": self.summary,
         }
-        text = json.dumps(head, default=jsonable)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "wb") as f:
-                np.savez_compressed(f, __head__=np.array(text), **arrays)
-            os.chmod(tmp, umask_mode(0o666))  # mkstemp's 0o600 is not what the user set
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        return path
+        return write_archive(path, json.dumps(head, default=jsonable), arrays)
 
     @classmethod
     def load(cls, path: str | Path) -> Results:
@@ -181,30 +169,10 @@ class Results:
             names the file and the defect.
         """
         path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(f"no results file {str(path)!r}")
-        with open(path, "rb") as f:
-            magic = f.read(4)
-        if magic != b"PK\x03\x04":  # np.load would take a text file for a pickle
-            raise ResultsFormatError(f"{path}: unreadable: not a results file (an .npz zip "
-                                     f"archive): it starts with {magic!r}" if magic else
-                                     f"{path}: unreadable: an empty file")
-        try:
-            with np.load(path, allow_pickle=False) as z:
-                files = set(z.files)
-                if "__head__" not in files:
-                    raise ResultsFormatError(f"{path}: no header (__head__): not a results "
-                                             "file, or an incomplete one")
-                head = _parse_head(path, str(z["__head__"]))
-                signals = {k[4:]: z[k] for k in sorted(files) if k.startswith("sig:")}
-        except (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, KeyError) as exc:
-            if isinstance(exc, (ResultsFormatError, FileNotFoundError)):
-                raise
-            if "pickle" in str(exc):  # never advise unpickling a file one did not make
-                raise ResultsFormatError(f"{path}: holds pickled (object) data, which results "
-                                         "files never do; not loaded") from None
-            raise ResultsFormatError(f"{path}: unreadable ({type(exc).__name__}: {exc}); "
-                                     "truncated or corrupted") from exc
+        text, arrays = read_archive(path, ResultsFormatError, "results")
+        head = _parse_head(path, text)
+        signals = {k[4:]: v for k, v in sorted(arrays.items()) if k.startswith("sig:")}
+        files = set(arrays) | {"__head__"}
         _check_schema(path, head, signals, files)
         res = cls(signals, head["strides"], Fraction(*head["base"]), head["metadata"],
                   aliases=head["aliases"])
@@ -229,6 +197,61 @@ class Results:
 
     def __repr__(self) -> str:
         return f"<Results {len(self._signals)} signals, t_end={self.metadata.get('t_final')}>"
+
+
+def write_archive(path: str | Path, head: str, arrays: dict[str, np.ndarray]) -> Path:
+    """Write ``arrays`` and the JSON header ``head`` (``__head__``) as one ``.npz`` (results,
+    snapshots): under a temporary name beside ``path``, renamed into place (`os.replace`), so
+    an interrupted save never leaves a partial file. Returns the path written (``.npz``
+    appended when missing)."""
+    path = Path(path)
+    if path.suffix != ".npz":
+        path = path.with_name(path.name + ".npz")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            np.savez_compressed(f, __head__=np.array(head), **arrays)
+        os.chmod(tmp, umask_mode(0o666))  # mkstemp's 0o600 is not what the user set
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def read_archive(path: Path, error: type[ValueError], kind: str
+                 ) -> tuple[str, dict[str, np.ndarray]]:
+    """The header text and the other arrays of an ``.npz`` that `write_archive` wrote.
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    error
+        Naming the file: no header, or an archive that cannot be read (truncated,
+        corrupted); ``kind`` names what the file should be (``"results"``).
+    """
+    if not path.is_file():
+        raise FileNotFoundError(f"no {kind} file {str(path)!r}")
+    with open(path, "rb") as f:
+        magic = f.read(4)
+    if magic != b"PK\x03\x04":  # np.load would take a text file for a pickle
+        raise error(f"{path}: unreadable: not a {kind} file (an .npz zip archive): it starts "
+                    f"with {magic!r}" if magic else f"{path}: unreadable: an empty file")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            if "__head__" not in z.files:
+                raise error(f"{path}: no header (__head__): not a {kind} file, or an "
+                            "incomplete one")
+            return str(z["__head__"]), {k: z[k] for k in z.files if k != "__head__"}
+    except (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, KeyError) as exc:
+        if isinstance(exc, error):
+            raise
+        if "pickle" in str(exc):  # never advise unpickling a file one did not make
+            raise error(f"{path}: holds pickled (object) data, which {kind} files never do; "
+                        "not loaded") from None
+        raise error(f"{path}: unreadable ({type(exc).__name__}: {exc}); truncated or "
+                    "corrupted") from exc
 
 
 def jsonable(o: Any) -> Any:

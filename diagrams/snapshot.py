@@ -27,16 +27,14 @@ checks all of it and raises `SnapshotFormatError` naming the file and the defect
 from __future__ import annotations
 
 import json
-import os
-import tempfile
-import zipfile
-import zlib
 from collections.abc import Sequence
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from .results import read_archive, write_archive
 
 __all__ = ["FORMAT", "FORMAT_VERSION", "Snapshot", "SnapshotError", "SnapshotFormatError",
            "check_saveable", "decode", "encode"]
@@ -187,19 +185,7 @@ class Snapshot:
     def save(self, path: str | Path) -> Path:
         """Save to ``.npz`` (written beside ``path`` and renamed into place); returns the path
         written (``.npz`` appended when missing)."""
-        path = Path(path)
-        if path.suffix != ".npz":
-            path = path.with_name(path.name + ".npz")
-        text = json.dumps(self.head)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "wb") as f:
-                np.savez_compressed(f, __head__=np.array(text), **self.arrays)
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        return path
+        return write_archive(path, json.dumps(self.head), self.arrays)
 
     @classmethod
     def load(cls, path: str | Path) -> Snapshot:
@@ -214,20 +200,7 @@ class Snapshot:
             and the defect.
         """
         path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(f"no snapshot file {str(path)!r}")
-        try:
-            with np.load(path, allow_pickle=False) as z:
-                if "__head__" not in z.files:
-                    raise SnapshotFormatError(f"{path}: no header (__head__): not a snapshot "
-                                              "file, or an incomplete one")
-                text = str(z["__head__"])
-                arrays = {k: z[k] for k in z.files if k != "__head__"}
-        except (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, KeyError) as exc:
-            if isinstance(exc, SnapshotFormatError):
-                raise
-            raise SnapshotFormatError(f"{path}: unreadable ({type(exc).__name__}: {exc}); "
-                                      "truncated or corrupted") from exc
+        text, arrays = read_archive(path, SnapshotFormatError, "snapshot")
         head = _checked_head(path, text, arrays)
         return cls(head, arrays)
 
