@@ -37,7 +37,8 @@ def test_law_applies_the_adaptive_amplitude_and_keeps_it_as_state():
     p, pd, z = np.array([0.78, 0.06, 0.0]), np.array([0.0, 1.0, 0.0]), np.zeros(3)
     u_in = [p, pd, p, pd, z]
     x = lw.initial_state()
-    u, phi, bound, trans, gain = lw.output(0.0, x, u_in)
+    u, phi, bound, trans, gain, exact, feasible = lw.output(0.0, x, u_in)
+    assert feasible[0] == 1 and 0 < exact[0] <= bound[0] + 1e-12
     assert trans[0] == 1 and bound[0] > 0
     assert gain[0] == pytest.approx(max(0.01, 1.2 * bound[0]))
     np.testing.assert_allclose(np.linalg.norm(u), gain[0])  # ||u_SMp|| is the applied gain
@@ -78,5 +79,9 @@ def test_gain_is_below_its_bound_only_at_the_ceiling(section7_runs, sub):
     assert bool(rep["transversality_failures"]) == (n_fail > 0)
     assert (gain[(phi >= 0).any(axis=1) & ~trans] == lw.amplitude).all()  # fixed where undefined
     texts = [w for w in run.warnings if f"{sub}.law" in w or lw.name in w]
-    if below.any():
-        assert any("below its lower bound" in t for t in texts)
+    # the warning is about the exact bound (the laws' default check), quoting eq (22)/(30)
+    exact = lw.bound_monitor(res, exact=True)
+    assert bool(texts) == (exact.problems() is not None)
+    for t in texts:
+        assert "exact bound" in t and ("eq (22)" in t or "eq (30)" in t)
+        assert ("below its lower bound" in t) == bool(below.any() or exact.ticks_below())

@@ -11,7 +11,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-import blocks.constraints.bounds as bounds_mod
+import blocks.constraints.checks as bounds_mod
 import blocks.constraints.monitor as monitor_mod
 from blocks.constraints import (
     BoundMonitor,

@@ -125,11 +125,20 @@ def _without_wall_time(summary: dict) -> dict:
     return out
 
 
+def _without_exact(summary: dict) -> dict:
+    """Added since the references (issue 18): the exact bound's entry of each law's u_plus,
+    checked against the logs in test_exact_bound_summary."""
+    out = dict(summary)
+    out["u_plus"] = {k: {kk: vv for kk, vv in v.items() if kk != "exact"}
+                     for k, v in out["u_plus"].items()}
+    return out
+
+
 def test_summary_equals_the_reference(cli_out):
     """Every number of summary.json against the reference, to the tolerances of
     tests/summary_tolerance.py (tick counts equal, times to the tick, values to 1e-9)."""
     _, s = cli_out
-    assert_same_summary(_without_wall_time(s), _without_wall_time(json.loads(
+    assert_same_summary(_without_exact(_without_wall_time(s)), _without_wall_time(json.loads(
         REFERENCE.read_text())))
 
 
@@ -137,7 +146,7 @@ def test_summary_equals_the_pre_redesign_run_but_for_the_friction_law(cli_out):
     """The redesign changed no number, the Coulomb law only the torque peaks: the summary of
     1fb4c89 holds for everything else; its torques differ where the law says."""
     _, s = cli_out
-    got, want = _without_wall_time(s), _without_wall_time(json.loads(
+    got, want = _without_exact(_without_wall_time(s)), _without_wall_time(json.loads(
         PRE_REDESIGN.read_text()))
     for key in FRICTION_LAW_CHANGED:
         g, w = got.pop(key), want.pop(key)

@@ -120,9 +120,10 @@ def case():
 
 @pytest.mark.parametrize("law", ["pca.law", "rrs.law"])
 def test_switching_laws_symbolic_equal_numeric_where_active(case, law):
-    """u, φ, the u+ amplitude bound and transversality at ticks with 0, 1 and (RRS) 2 active
-    constraints of the Section 7 run (the symbolic bound's closed forms stop at h = 2; the PCA
-    never has 2 active there)."""
+    """u, φ, the u+ amplitude bound, transversality and the exact bound at ticks with 0, 1
+    and (RRS) 2 active constraints of the Section 7 run (the eq (30) closed form stops at
+    h = 2, the exact one at h = 3, tested in test_exact_bound.py; the PCA never has 2 active
+    there, the RRS never 3 for more than 3 ticks)."""
     res = case.results
     flat = case.model.diagram.flatten()
     block = flat.blocks[law]
@@ -144,10 +145,10 @@ def test_switching_laws_symbolic_equal_numeric_where_active(case, law):
     from blocks.scheme.switching import AdaptiveGain
 
     extra = {"m": block.m} if law == "rrs.law" else {}
-    for ceiling in (None, 2.0 * block.amplitude):
+    for ceiling, follow in ((None, "paper"), (2.0 * block.amplitude, "paper"), (None, "exact")):
         _adaptive_symbolic_equals_numeric(type(block)(
             block.cset, block.amplitude, block.alpha, period=block.period,
-            adaptive=AdaptiveGain(0.2, 0.5 * block.amplitude, 0.05, ceiling), **extra),
+            adaptive=AdaptiveGain(0.2, 0.5 * block.amplitude, 0.05, ceiling, follow), **extra),
             flat, res, law, picked + _failing_ticks(res, law))
 
 

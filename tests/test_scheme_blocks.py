@@ -84,12 +84,12 @@ def test_pca_law_is_the_pseudocode():
     law = PCASwitchingLaw(cs, amplitude=0.15, alpha=20.0, period=T)
     z = np.zeros(3)
     # inside, at rest: no action
-    u, phi, bound, trans, gain = law.output(0, None, [np.array([0.78, -0.15, 0.0]), z, z, z, z])
+    u, phi, bound, trans, gain, *_ = law.output(0, None, [np.array([0.78, -0.15, 0.0]), z, z, z, z])
     assert not u.any() and (phi < 0).all() and bound[0] == 0 and trans[0] == 1
     assert gain[0] == 0.15  # the fixed amplitude is the gain applied
     # approaching plane a (y = 0.07) at 1 m/s from 1 cm: phi_a = -0.01 + 0.03*1 > 0
     p, pd = np.array([0.78, 0.06, 0.0]), np.array([0.0, 1.0, 0.0])
-    u, phi, bound, trans, gain = law.output(0, None, [p, pd, p, pd, z])
+    u, phi, bound, trans, gain, *_ = law.output(0, None, [p, pd, p, pd, z])
     assert phi[0] == pytest.approx(-0.01 + 0.03)
     np.testing.assert_allclose(u, [0.0, -0.15, 0.0])  # -k A/||k||, k = grad sigma_a = e_y
     assert trans[0] == 1 and bound[0] > 0

@@ -1,4 +1,5 @@
-r"""Lower bounds on the sliding-mode gains u_PC+ (eqs 22-23) and u_RR+ (eqs 30-31).
+r"""Lower bounds on the sliding-mode gains u_PC+ (eqs 22-23) and u_RR+ (eqs 30-31), and the
+exact least amplitude beside them (`blocks.constraints.exact`).
 
 PCA (Section 4.2). With G = [∇σ_PC,i]_active (m x h),
 
@@ -17,63 +18,62 @@ RRS (Section 5.2). With P = Bᵀ G (n x h),
 (α = α_RR), from φ̇_i/(K_i α) = F_i + ∇σ_iᵀ B u_RR with the filter (27), in the kinematic
 framework q̇ ≈ q̇_d and with J†ṗ_d, B, b_c frozen over the step, as in the paper.
 
+Each formula is written once: `pc_terms` / `rr_terms` (eqs 23, 31) and `gram_of` act on NumPy
+arrays and on CasADi symbols alike (the compiled checks of `blocks.constraints.checks` call
+them on the symbols of a `ConstraintSet`), and the closed form of eqs (22)/(30) for h <= 2 is
+one CasADi expression, `paper_expr`, evaluated compiled here and inlined by the compiled mode
+(`symbolic_paper`). For h >= 3 the numeric path takes eig_min from LAPACK and the compiled
+mode gives inf (a non-finite logged value naming the output).
+
 Amplitude form (the pseudo-code)
 --------------------------------
 Eqs (21) and (29) write the action as u_SM = −k u+ with k = G 1_h (PCA) or k = Bᵀ G 1_h
 (RRS, pseudo-code line 5). The pseudo-code instead applies a fixed amplitude A = ||u_SMp||₂
-(||u_SMb||₂): u = −k A/||k||₂ (lines 6-7). Both are the same vector when
-
-    u+ = A / ||k||₂ ,
-
-so the gain actually in force changes with the active set and the point, and the condition
-u+ > bound reads
+(||u_SMb||₂): u = −k A/||k||₂ (lines 6-7). Both are the same vector when u+ = A / ||k||₂, so
+the condition u+ > bound reads
 
     A > bound · ||k||₂   (=: `BoundResult.amplitude_bound`).
 
-Every result carries both: ``bound`` (on u+) and ``amplitude_bound`` (on A); compare
-Section 7.3's ||u_SMp|| = 0.15 and ||u_SMb|| = 5 with the latter. (Scaling the constraints,
-σ_i -> cσ_i, scales u+'s bound by 1/c but leaves the amplitude bound unchanged.)
-
-Two ways in: `pc_bound` / `rr_bound` take the active gradients and Hessians as arrays (NumPy,
-~15 µs); `PCBoundCheck` / `RRBoundCheck` compile the terms and Gram matrix of a whole
-`ConstraintSet` into one CasADi call and select the active set themselves (~5-10 µs per
-tick), for the per-tick check in the PCA / RRS blocks.
+Every result carries both: ``bound`` (on u+) and ``amplitude_bound`` (on A), and the exact
+least gains of `blocks.constraints.exact`: ``exact`` (A, the pseudo-code's law) and
+``exact_u_plus`` (u+, the law u = −k_S u+ of eqs 21/29). Converting by ||k|| holds only in
+the region where all h are active: the other regions of the pseudo-code's law apply the same A
+along their own k_S, so eq (22)/(30) in amplitude form can be below ``exact`` for h >= 3
+(docs/constraints.md).
+(Scaling every constraint, σ_i -> cσ_i, scales u+'s bounds by 1/c and leaves the amplitude
+bounds unchanged.)
 
 Transversality
 --------------
-The bound is defined only when GᵀG (GᵀBBᵀG) is nonsingular: the active gradients (their
+Eqs (22)/(30) are defined only when GᵀG (GᵀBBᵀG) is nonsingular: the active gradients (their
 projections on the null space of J) must be linearly independent, so h ≤ m for the PCA and
 h ≤ rank B = n − m for the RRS. When that fails — h too large, an active gradient that vanishes
 (||·|| ≤ ``grad_tol``), eig_min ≤ ``rtol``·eig_max (nearly dependent), or ||k|| ≤ ``grad_tol``
 (the pseudo-code then switches u off, line 5/6) — the result has ``transversal=False``,
 ``bound = amplitude_bound = nan``, a ``reason`` and the names of the constraints involved
 (``dependent``: those with a non-negligible weight in the eigenvector of eig_min), never a
-huge number.
-
-(This module is over 400 lines on purpose: the two bounds, their amplitude form, the
-transversality test and the compiled per-tick checks share one derivation and one set of
-tolerances; split, each half would restate the other's.)
+huge number. The exact bound needs no inverse: it stays defined there (inf when no amplitude
+holds the constraints).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import casadi as ca
 import numpy as np
 
 from blocks.compiled import CompiledFunction
-from blocks.constraints.constraint import ConstraintSet
-from blocks.core import ParameterError
+from blocks.constraints.exact import exact_amplitude
 
 __all__ = [
     "BoundResult",
-    "pc_bound",
-    "rr_bound",
-    "PCBoundCheck",
-    "RRBoundCheck",
+    "pc_terms",
+    "rr_terms",
+    "gram_of",
+    "paper_expr",
+    "symbolic_paper",
     "GRAD_TOL",
     "RTOL",
 ]
@@ -111,6 +111,12 @@ class BoundResult(NamedTuple):
         Why transversality fails ("" when it holds).
     dependent : tuple of str
         Constraints involved in the failure (empty when transversal).
+    exact : float
+        The exact least amplitude A_exact (`blocks.constraints.exact`) of the pseudo-code's
+        law: 0 with no active constraint, inf when no amplitude holds the active constraints.
+    exact_u_plus : float
+        The exact least u+ of the law as eqs (21)/(29) write it (u = −k_S u+), likewise;
+        nan where not asked for (`PCBoundCheck` / `RRBoundCheck` without ``u_plus_form``).
     """
 
     bound: float
@@ -122,14 +128,22 @@ class BoundResult(NamedTuple):
     k_norm: float
     reason: str = ""
     dependent: tuple[str, ...] = ()
+    exact: float = 0.0
+    exact_u_plus: float = 0.0
 
-    def holds(self, *, u_plus: float | None = None, amplitude: float | None = None) -> bool:
-        """True if the gain exceeds its bound (u+ > bound, or A > amplitude_bound).
+    def holds(self, *, u_plus: float | None = None, amplitude: float | None = None,
+              exact: bool = False) -> bool:
+        """True if the gain exceeds its bound (u+ > bound, or A > amplitude_bound); with
+        ``exact=True`` the exact bound instead (A >= exact, u+ >= exact_u_plus).
 
-        False when transversality fails. Give exactly one of ``u_plus`` and ``amplitude``.
+        Eqs (22)/(30): False when transversality fails. Give exactly one of ``u_plus`` and
+        ``amplitude``.
         """
         if (u_plus is None) == (amplitude is None):
             raise ValueError("holds: give exactly one of u_plus and amplitude")
+        if exact:
+            return (u_plus >= self.exact_u_plus) if u_plus is not None else (
+                amplitude >= self.exact)  # the least gain that holds: equality holds
         if not self.transversal:
             return False
         if u_plus is not None:
@@ -137,89 +151,139 @@ class BoundResult(NamedTuple):
         return amplitude > self.amplitude_bound
 
 
-def _names(names: Sequence[str] | None, h: int) -> tuple[str, ...]:
-    if names is None:
-        return tuple(str(i) for i in range(h))
-    names = tuple(names)
-    if len(names) != h:
-        raise ValueError(f"names has {len(names)} entries for {h} active gradients")
-    return names
+def pc_terms(G: Any, curv: Any, K: Any, alpha: float, p_ref: Any, p_ref_dot: Any,
+             p_ref_ddot: Any, p_star: Any, p_star_dot: Any) -> Any:
+    """D_i of eq (23) for the gradient columns ``G`` (NumPy arrays or CasADi symbols).
+
+    ``curv`` holds ṗ*ᵀ H_i ṗ*; ``K`` the K_PC,i (a scalar or one per column).
+    """
+    a1 = 1.0 / alpha
+    a2 = a1 * a1
+    w = p_ref + _SQRT2 * a1 * p_ref_dot + a2 * p_ref_ddot - p_star - _SQRT2 * a1 * p_star_dot
+    return G.T @ w + a2 * (curv + (G.T @ p_star_dot) / K)
 
 
-def _columns(grads: np.ndarray, dim: int, what: str) -> np.ndarray:
-    G = np.asarray(grads, dtype=float)
-    if G.ndim == 1:
-        G = G.reshape(-1, 1) if G.size == dim else G.reshape(dim, -1)
-    if G.ndim != 2 or G.shape[0] != dim:
-        raise ValueError(f"{what}: grads must be ({dim}, h), got shape {np.shape(grads)}")
-    return G
+def rr_terms(G: Any, curv: Any, K: Any, alpha: float, qd: Any, base: Any) -> Any:
+    """F_i of eq (31) for the gradient columns ``G`` (NumPy arrays or CasADi symbols).
+
+    ``curv`` holds q̇ᵀ H_i q̇; ``base`` is J†ṗ_d + B b_c; ``K`` the K_RR,i.
+    """
+    return (1.0 / (alpha * K) - 1.0) * (G.T @ qd) + curv / alpha + G.T @ base
 
 
-def _curv(hessians: np.ndarray | None, curvature: np.ndarray | None, v: np.ndarray, h: int,
-          what: str) -> np.ndarray:
-    if (hessians is None) == (curvature is None):
-        raise ValueError(f"{what}: give exactly one of hessians and curvature")
-    if curvature is not None:
-        c = np.asarray(curvature, dtype=float).reshape(-1)
-        if c.size != h:
-            raise ValueError(f"{what}: curvature has {c.size} entries for {h} active gradients")
-        return c
-    H = np.asarray(hessians, dtype=float)
-    if H.ndim == 2:
-        H = H[None]
-    if H.shape != (h, v.size, v.size):
-        raise ValueError(f"{what}: hessians must be ({h}, {v.size}, {v.size}), got {H.shape}")
-    return (H @ v) @ v
+def gram_of(G: Any, B: Any = None) -> Any:
+    """GᵀG (eq 22), or GᵀBBᵀG with the null-space basis ``B`` (eq 30)."""
+    P = G if B is None else B.T @ G
+    return P.T @ P
 
 
-def _active(grads: np.ndarray, dim: int, names: Sequence[str] | None,
-            hessians: np.ndarray | None, curvature: np.ndarray | None, v: np.ndarray,
-            what: str) -> tuple[np.ndarray, tuple[str, ...], np.ndarray] | None:
-    """(G, names, vᵀ H_i v) of the active constraints, checked; None when none is active."""
-    G = _columns(grads, dim, what)
-    h = G.shape[1]
-    if h == 0:
-        return None
-    return G, _names(names, h), _curv(hessians, curvature, v, h, what)
+#: Failure codes of `paper_expr`, by the reason `BoundResult.reason` gives.
+_REASONS = {1: "vanishing (projected) gradient", 2: "linearly dependent (projected) gradients",
+            3: "||k|| <= grad_tol: the switching law outputs 0"}
+
+
+def eig_closed(gram: Any) -> tuple[Any, Any]:
+    """(eig_min, eig_max) of a 1x1 or 2x2 symmetric CasADi matrix in closed form."""
+    a = gram[0, 0]
+    if gram.shape[0] == 1:
+        return a, a
+    b, d = gram[0, 1], gram[1, 1]
+    eig_max = 0.5 * (a + d) + ca.hypot(0.5 * (a - d), b)
+    return (a * d - b * b) / eig_max, eig_max  # det / larger eigenvalue: no cancellation
+
+
+def paper_expr(terms: Any, gram: Any, eig_min: Any, eig_max: Any, grad_tol: float,
+               rtol: float) -> tuple[Any, Any, Any]:
+    """Eq (22)/(30) as CasADi expressions: (bound on u+, failure code, ||k||).
+
+    The failure code is 0 when transversality holds, else a key of `_REASONS` (checked in
+    that order); the bound is 0 on failure.
+    """
+    k_norm = ca.sqrt(ca.fmax(ca.sum1(ca.sum2(gram)), 0.0))  # ||G 1||^2 = 1ᵀ GᵀG 1
+    code = ca.if_else(ca.mmin(ca.diag(gram)) <= grad_tol * grad_tol, 1, ca.if_else(
+        eig_min <= rtol * eig_max, 2, ca.if_else(k_norm <= grad_tol, 3, 0)))
+    bound = ca.if_else(code == 0, ca.sum1(ca.fmax(terms, 0.0)) / eig_min, 0.0)
+    return bound, code, k_norm
+
+
+def symbolic_paper(terms: Any, gram: Any, active: Any, rank_limit: int | None,
+                   grad_tol: float, rtol: float) -> tuple[Any, Any]:
+    """(amplitude bound, transversal) of eqs (22)/(30) over a symbolic 0/1 active set.
+
+    The first two active rows are picked exactly by 0/1 weights and `paper_expr` applied to
+    them with `eig_closed`; with h >= 3 (and h <= ``rank_limit``) the bound is inf, which the
+    compiled run reports as a non-finite logged value naming this output.
+    """
+    count, h = ca.cumsum(active), ca.sum1(active)
+    w = [active * (count == r) for r in (1, 2)][: active.numel()]
+    out: list[Any] = [ca.inf, ca.DM(0.0)]
+    for size in range(len(w), 0, -1):
+        t = ca.vertcat(*[ca.dot(wi, terms) for wi in w[:size]])
+        g = ca.vertcat(*[ca.horzcat(*[ca.mtimes(ca.mtimes(wi.T, gram), wj) for wj in w[:size]])
+                         for wi in w[:size]])
+        bound, code, k_norm = paper_expr(t, g, *eig_closed(g), grad_tol, rtol)
+        out = [ca.if_else(h == size, bound * k_norm, out[0]),
+               ca.if_else(h == size, code == 0, out[1])]
+    over = h > rank_limit if rank_limit is not None else ca.DM(0)
+    return (ca.if_else(ca.logic_or(h < 0.5, over), 0.0, out[0]),
+            ca.if_else(h < 0.5, 1.0, ca.if_else(over, 0.0, out[1])))
+
+
+_paper_fns: dict[tuple[int, float, float], CompiledFunction] = {}
+
+
+def _paper_numeric(terms: np.ndarray, gram: np.ndarray, grad_tol: float, rtol: float
+                   ) -> tuple[float, int, float, float]:
+    """`paper_expr` compiled for this h: (bound, code, ||k||, eig_min); eig_min and eig_max
+    in closed form for h <= 2, from LAPACK above."""
+    h = gram.shape[0]
+    key = (h, grad_tol, rtol)
+    f = _paper_fns.get(key)
+    if f is None:
+        t, g, e = ca.SX.sym("terms", h), ca.SX.sym("gram", h, h), ca.SX.sym("eig", 2)
+        eig = eig_closed(g) if h <= 2 else (e[0], e[1])
+        bound, code, k_norm = paper_expr(t, g, *eig, grad_tol, rtol)
+        f = _paper_fns[key] = CompiledFunction(ca.Function(
+            f"paper_bound_h{h}", [t, g, e], [bound, code, k_norm, eig[0]]))
+    f.args[0][...] = terms
+    f.args[1][...] = gram.reshape(-1, order="F")
+    if h > 2:
+        ev = np.linalg.eigvalsh(gram)
+        f.args[2][...] = (ev[0], ev[-1])
+    f.trigger()
+    r = f.res
+    return float(r[0][0]), int(r[1][0]), float(r[2][0]), float(r[3][0])
 
 
 def _gains(terms: np.ndarray, gram: np.ndarray, names: tuple[str, ...], rank_limit: int | None,
-           space: str, grad_tol: float, rtol: float) -> BoundResult:
-    """Eqs (22)/(30) from the terms D_i/F_i and the Gram matrix GᵀG (GᵀBBᵀG) of the active set.
+           space: str, grad_tol: float, rtol: float, u_plus_form: bool = True) -> BoundResult:
+    """Eqs (22)/(30) and the exact bounds from the terms D_i/F_i and the Gram matrix GᵀG
+    (GᵀBBᵀG) of the active set.
 
     ``rank_limit`` None skips the explicit h > rank test (the eigenvalue test catches it).
+    ``u_plus_form`` False leaves ``exact_u_plus`` nan (one LP less per call).
     """
     h = gram.shape[0]
-    gl = gram.tolist()
-    k_norm = math.sqrt(max(sum(map(sum, gl)), 0.0))  # ||G 1||^2 = 1ᵀ GᵀG 1
+    exact = exact_amplitude(terms, gram, grad_tol), (
+        exact_amplitude(terms, gram, grad_tol, normalise=False) if u_plus_form else _NAN)
     if rank_limit is not None and h > rank_limit:
+        k_norm = math.sqrt(max(float(gram.sum()), 0.0))
         return BoundResult(_NAN, _NAN, False, names, terms, 0.0, k_norm,
-                           f"h = {h} active constraints > {rank_limit} = {space}", names)
-    tol2 = grad_tol * grad_tol
-    if min(gl[i][i] for i in range(h)) <= tol2:
-        bad = tuple(nm for i, nm in enumerate(names) if gl[i][i] <= tol2)
-        return BoundResult(_NAN, _NAN, False, names, terms, 0.0, k_norm,
-                           "vanishing (projected) gradient", bad)
-    if h == 1:
-        eig_min = eig_max = gl[0][0]
-    elif h == 2:
-        a, b, d = gl[0][0], gl[0][1], gl[1][1]
-        eig_max = 0.5 * (a + d) + math.hypot(0.5 * (a - d), b)
-        eig_min = (a * d - b * b) / eig_max  # det / larger eigenvalue: no cancellation
-    else:
-        ev = np.linalg.eigvalsh(gram)
-        eig_min, eig_max = float(ev[0]), float(ev[-1])
-    if eig_min <= rtol * eig_max:
-        _, vecs = np.linalg.eigh(gram)
-        w = np.abs(vecs[:, 0])
+                           f"h = {h} active constraints > {rank_limit} = {space}", names, *exact)
+    bound, code, k_norm, eig_min = _paper_numeric(terms, gram, grad_tol, rtol)
+    if code == 0:
+        return BoundResult(bound, bound * k_norm, True, names, terms, eig_min, k_norm, "", (),
+                           *exact)
+    bad = names
+    if code == 1:
+        bad = tuple(nm for i, nm in enumerate(names) if gram[i, i] <= grad_tol * grad_tol)
+        eig_min = 0.0
+    elif code == 2:
+        w = np.abs(np.linalg.eigh(gram)[1][:, 0])
         bad = tuple(nm for nm, wi in zip(names, w, strict=True) if wi > 1e-3)
-        return BoundResult(_NAN, _NAN, False, names, terms, max(eig_min, 0.0), k_norm,
-                           "linearly dependent (projected) gradients", bad)
-    if k_norm <= grad_tol:
-        return BoundResult(_NAN, _NAN, False, names, terms, eig_min, k_norm,
-                           "||k|| <= grad_tol: the switching law outputs 0", names)
-    bound = sum(t for t in terms.tolist() if t > 0.0) / eig_min
-    return BoundResult(bound, bound * k_norm, True, names, terms, eig_min, k_norm)
+        eig_min = max(eig_min, 0.0)
+    return BoundResult(_NAN, _NAN, False, names, terms, eig_min, k_norm, _REASONS[code], bad,
+                       *exact)
 
 
 def _rank_reason(res: BoundResult, B: np.ndarray, grad_tol: float) -> BoundResult:
@@ -235,285 +299,3 @@ def _rank_reason(res: BoundResult, B: np.ndarray, grad_tol: float) -> BoundResul
 
 def _empty() -> BoundResult:
     return BoundResult(0.0, 0.0, True, (), np.zeros(0), 0.0, 0.0)
-
-
-def pc_bound(
-    grads: np.ndarray,
-    hessians: np.ndarray | None,
-    K: float | np.ndarray,
-    alpha: float,
-    p_ref: np.ndarray,
-    p_ref_dot: np.ndarray,
-    p_ref_ddot: np.ndarray,
-    p_star: np.ndarray,
-    p_star_dot: np.ndarray,
-    *,
-    names: Sequence[str] | None = None,
-    curvature: np.ndarray | None = None,
-    grad_tol: float = GRAD_TOL,
-    rtol: float = RTOL,
-) -> BoundResult:
-    """Lower bound on u_PC+ for the active PCA constraints, eqs (22)-(23).
-
-    Parameters
-    ----------
-    grads : ndarray (m, h)
-        Gradients ∇σ_PC,i(p*_ref) of the h active constraints as columns.
-    hessians : ndarray (h, m, m) or None
-        Their Hessians H_PC,i(p*_ref); or None and give ``curvature``.
-    K : float or ndarray (h,)
-        Approaching parameters K_PC,i, s.
-    alpha : float
-        PCA filter cutoff α_PC, rad/s (eq 19).
-    p_ref, p_ref_dot, p_ref_ddot : ndarray (m,)
-        Original reference and its first two time derivatives.
-    p_star, p_star_dot : ndarray (m,)
-        Modified reference p*_ref and its rate ṗ*_ref.
-    names : sequence of str, optional
-        Names of the active constraints (for reports).
-    curvature : ndarray (h,), optional
-        ṗ*ᵀ H_i ṗ* precomputed (`ConstraintSet.curvature`), instead of ``hessians``.
-    grad_tol, rtol : float
-        Transversality tolerances (module docstring).
-
-    Returns
-    -------
-    BoundResult
-        ``bound`` on u_PC+ and ``amplitude_bound`` on ||u_SMp||₂; with h = 0 both are 0.
-    """
-    p_ref = np.asarray(p_ref, dtype=float)
-    m = p_ref.size
-    ps_dot = np.asarray(p_star_dot, dtype=float)
-    active = _active(grads, m, names, hessians, curvature, ps_dot, "pc_bound")
-    if active is None:
-        return _empty()
-    G, nm, curv = active
-    a1 = 1.0 / alpha
-    a2 = a1 * a1
-    # rows: g_i.p_ref, g_i.p_ref_dot, g_i.p_ref_ddot, g_i.p*, g_i.p*_dot
-    gv = np.array((p_ref, p_ref_dot, p_ref_ddot, p_star, ps_dot), dtype=float) @ G
-    c = np.array((1.0, _SQRT2 * a1, a2, -1.0, -_SQRT2 * a1))
-    Kf = K if isinstance(K, float) else np.asarray(K, dtype=float)
-    D = c @ gv + a2 * (curv + gv[4] / Kf)
-    return _gains(D, G.T @ G, nm, m, "m (workspace dimension)", grad_tol, rtol)
-
-
-def rr_bound(
-    grads: np.ndarray,
-    hessians: np.ndarray | None,
-    K: float | np.ndarray,
-    alpha: float,
-    qd: np.ndarray,
-    B: np.ndarray,
-    jpinv_pd_dot: np.ndarray,
-    b_c: np.ndarray | None = None,
-    *,
-    names: Sequence[str] | None = None,
-    curvature: np.ndarray | None = None,
-    grad_tol: float = GRAD_TOL,
-    rtol: float = RTOL,
-) -> BoundResult:
-    """Lower bound on u_RR+ for the active RRS constraints, eqs (30)-(31).
-
-    Parameters
-    ----------
-    grads : ndarray (n, h)
-        Gradients ∇σ_RR,i(q) of the h active constraints as columns (q enters only
-        through them and the Hessians).
-    hessians : ndarray (h, n, n) or None
-        Their Hessians H_RR,i(q); or None and give ``curvature``.
-    K : float or ndarray (h,)
-        Approaching parameters K_RR,i, s.
-    alpha : float
-        RRS filter cutoff α_RR, rad/s (eq 27).
-    qd : ndarray (n,)
-        Joint velocities q̇.
-    B : ndarray (n, n)
-        Null-space basis of J (eq 5): first n − m columns orthonormal, the rest zero.
-    jpinv_pd_dot : ndarray (n,)
-        The base solution J†(q) ṗ_d.
-    b_c : ndarray (n,), optional
-        Classical RRS performance vector (zero in Section 7.3 ii).
-    names, curvature, grad_tol, rtol
-        As in `pc_bound`; ``curvature`` = q̇ᵀ H_i q̇.
-
-    Returns
-    -------
-    BoundResult
-        ``bound`` on u_RR+ and ``amplitude_bound`` on ||u_SMb||₂; with h = 0 both are 0.
-    """
-    qd = np.asarray(qd, dtype=float)
-    n = qd.size
-    active = _active(grads, n, names, hessians, curvature, qd, "rr_bound")
-    if active is None:
-        return _empty()
-    G, nm, curv = active
-    B = np.asarray(B, dtype=float)
-    if B.shape != (n, n):
-        raise ValueError(f"rr_bound: B must be ({n}, {n}), got {B.shape}")
-    base = np.asarray(jpinv_pd_dot, dtype=float)
-    if b_c is not None:
-        base = base + B @ np.asarray(b_c, dtype=float)
-    gv = np.array((qd, base)) @ G
-    Kf = K if isinstance(K, float) else np.asarray(K, dtype=float)
-    F = (1.0 / (alpha * Kf) - 1.0) * gv[0] + curv / alpha + gv[1]
-    P = B.T @ G
-    res = _gains(F, P.T @ P, nm, None, "", grad_tol, rtol)
-    return res if res.transversal else _rank_reason(res, B, grad_tol)
-
-
-# ------------------------------------------------------------- compiled, from a ConstraintSet
-class _SetCheck:
-    """Shared part of the compiled checks: active-set selection with cached names/indices."""
-
-    def __init__(self, cset: ConstraintSet, alpha: float, what: str, grad_tol: float,
-                 rtol: float) -> None:
-        alpha = float(alpha)
-        if not (math.isfinite(alpha) and alpha > 0):
-            raise ParameterError(f"{what}: parameter 'alpha' must be finite and > 0, got {alpha}")
-        self.cset, self.alpha = cset, alpha
-        self.grad_tol, self.rtol = float(grad_tol), float(rtol)
-        self._cache: dict[bytes, tuple[np.ndarray, tuple[str, ...]]] = {}
-        self._f: CompiledFunction
-
-    def _bind(self, fn: ca.Function) -> None:
-        self._f = CompiledFunction(fn)
-        g = self._f.res[1]
-        N = self.cset.N
-        self._gram = g.reshape((N, N)) if g.ndim == 1 else g  # N = 1: a 1-vector
-
-    def _select(self, active01: np.ndarray) -> tuple[np.ndarray, tuple[str, ...]] | None:
-        """(indices, names) of the active constraints from the 0/1 output, cached per set."""
-        key = active01.tobytes()
-        hit = self._cache.get(key)
-        if hit is None:
-            mask = active01 > 0.5
-            hit = self._cache[key] = (np.flatnonzero(mask), self.cset.active_names(mask))
-        return hit if hit[0].size else None
-
-
-class PCBoundCheck(_SetCheck):
-    """Eqs (22)-(23) for the PCA constraints of a `ConstraintSet`, compiled once.
-
-    One CasADi call gives D_i, the Gram matrix ∇σᵀ∇σ and φ for all N constraints; the active
-    set (φ_i(p*, ṗ*) ≥ 0, as the switching law (20) sees it) is then selected.
-
-    Parameters
-    ----------
-    cset : ConstraintSet
-        PCA constraints on p*_ref (e.g. `diagrams.cases.section7.constraints.pca_canvas`).
-    alpha : float
-        α_PC, rad/s.
-    grad_tol, rtol : float
-        Transversality tolerances (module docstring).
-
-    Examples
-    --------
-    >>> from diagrams.cases.section7.constraints import pca_canvas
-    >>> check = PCBoundCheck(pca_canvas(), alpha=20.0)
-    >>> r = check([0.78, 0.1, 0], [0, 0.5, 0], [0, 0, 0], [0.78, 0.06, 0], [0, 0.5, 0])
-    >>> r.names, round(r.amplitude_bound, 6), r.holds(amplitude=0.15)
-    (('a',), 0.081667, True)
-    """
-
-    def __init__(self, cset: ConstraintSet, alpha: float, grad_tol: float = GRAD_TOL,
-                 rtol: float = RTOL) -> None:
-        super().__init__(cset, alpha, "PCBoundCheck", grad_tol, rtol)
-        n = cset.n
-        ps, psd = cset.x, ca.SX.sym("p_star_dot", n)
-        pr, prd, prdd = (ca.SX.sym(nm, n) for nm in ("p_ref", "p_ref_dot", "p_ref_ddot"))
-        G = cset.grad_sx
-        a1 = 1.0 / self.alpha
-        a2 = a1 * a1
-        K = ca.DM(cset.K)
-        w = pr + _SQRT2 * a1 * prd + a2 * prdd - ps - _SQRT2 * a1 * psd
-        curv = ca.vertcat(*[ca.bilin(H, psd, psd) for H in cset.hessians_sx])
-        gps = ca.mtimes(G.T, psd)
-        D = ca.mtimes(G.T, w) + a2 * (curv + gps / K)
-        phi = cset.phi_sx(psd)
-        self._bind(ca.Function(
-            f"{cset.name}_pc_bound", [ps, psd, pr, prd, prdd],
-            [D, ca.mtimes(G.T, G), phi >= 0],
-            ["p_star", "p_star_dot", "p_ref", "p_ref_dot", "p_ref_ddot"], ["D", "gram", "active"],
-        ))
-
-    def __call__(self, p_ref: np.ndarray, p_ref_dot: np.ndarray, p_ref_ddot: np.ndarray,
-                 p_star: np.ndarray, p_star_dot: np.ndarray) -> BoundResult:
-        """The bound for the constraints active at (p*_ref, ṗ*_ref); see `pc_bound`."""
-        f = self._f
-        args = f.args
-        args[0][...] = p_star
-        args[1][...] = p_star_dot
-        args[2][...] = p_ref
-        args[3][...] = p_ref_dot
-        args[4][...] = p_ref_ddot
-        f.trigger()
-        D, _, act = f.res
-        gram = self._gram
-        sel = self._select(act)
-        if sel is None:
-            return _empty()
-        idx, names = sel
-        h = idx.size
-        gsub = gram.take(idx, 0).take(idx, 1) if h < self.cset.N else gram
-        return _gains(D.take(idx), gsub, names, self.cset.n, "m (workspace dimension)",
-                      self.grad_tol, self.rtol)
-
-
-class RRBoundCheck(_SetCheck):
-    """Eqs (30)-(31) for the RRS constraints of a `ConstraintSet`, compiled once.
-
-    One CasADi call gives F_i, the Gram matrix ∇σᵀBBᵀ∇σ and φ for all N constraints; the
-    active set is φ_i(q, q̇) ≥ 0, as the switching law (28) sees it.
-
-    Parameters
-    ----------
-    cset : ConstraintSet
-        RRS constraints on q (e.g. `diagrams.cases.section7.constraints.rrs_constraints`).
-    alpha : float
-        α_RR, rad/s.
-    grad_tol, rtol : float
-        Transversality tolerances (module docstring).
-    """
-
-    def __init__(self, cset: ConstraintSet, alpha: float, grad_tol: float = GRAD_TOL,
-                 rtol: float = RTOL) -> None:
-        super().__init__(cset, alpha, "RRBoundCheck", grad_tol, rtol)
-        n = cset.n
-        q, qd = cset.x, ca.SX.sym("qd", n)
-        B = ca.SX.sym("B", n, n)
-        jp, bc = ca.SX.sym("jpinv_pd_dot", n), ca.SX.sym("b_c", n)
-        G = cset.grad_sx
-        K = ca.DM(cset.K)
-        gq = ca.mtimes(G.T, qd)
-        curv = ca.vertcat(*[ca.bilin(H, qd, qd) for H in cset.hessians_sx])
-        F = (1.0 / (self.alpha * K) - 1.0) * gq + curv / self.alpha + ca.mtimes(
-            G.T, jp + ca.mtimes(B, bc))
-        P = ca.mtimes(B.T, G)
-        phi = cset.phi_sx(qd)
-        self._bind(ca.Function(
-            f"{cset.name}_rr_bound", [q, qd, B, jp, bc], [F, ca.mtimes(P.T, P), phi >= 0],
-            ["q", "qd", "B", "jpinv_pd_dot", "b_c"], ["F", "gram", "active"],
-        ))
-        self._B = self._f.args[2].reshape((n, n), order="F")  # view: write B in place
-
-    def __call__(self, q: np.ndarray, qd: np.ndarray, B: np.ndarray,
-                 jpinv_pd_dot: np.ndarray, b_c: np.ndarray | None = None) -> BoundResult:
-        """The bound for the constraints active at (q, q̇); see `rr_bound`."""
-        f = self._f
-        args = f.args
-        args[0][...] = q
-        args[1][...] = qd
-        self._B[...] = B
-        args[3][...] = jpinv_pd_dot
-        args[4][...] = 0.0 if b_c is None else b_c
-        f.trigger()
-        F, _, act = f.res
-        gram = self._gram
-        sel = self._select(act)
-        if sel is None:
-            return _empty()
-        idx, names = sel
-        gsub = gram.take(idx, 0).take(idx, 1) if idx.size < self.cset.N else gram
-        res = _gains(F.take(idx), gsub, names, None, "", self.grad_tol, self.rtol)
-        return res if res.transversal else _rank_reason(res, np.asarray(B), self.grad_tol)

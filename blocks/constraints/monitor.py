@@ -41,6 +41,12 @@ class BoundMonitor:
         recorded.
     capacity : int
         Initial number of records; doubled whenever full.
+    failure : str
+        What a record without a defined bound means, for the warning ("transversality
+        failed" for eqs 22/30; for the exact bound, that no amplitude holds).
+    strict : bool
+        A gain equal to its bound counts as below it (eqs 22/30 ask u+ > bound); False for
+        the exact bound, which is the least amplitude that holds.
 
     Examples
     --------
@@ -53,9 +59,10 @@ class BoundMonitor:
     0.33
     """
 
-    def __init__(self, name: str = "gain", period: float | None = None, capacity: int = 1024
-                 ) -> None:
+    def __init__(self, name: str = "gain", period: float | None = None, capacity: int = 1024,
+                 failure: str = "transversality failed", strict: bool = True) -> None:
         self.name = str(name)
+        self.failure, self.strict = str(failure), bool(strict)
         if period is not None:
             period = float(period)
             if not (math.isfinite(period) and period > 0):
@@ -197,7 +204,7 @@ class BoundMonitor:
             smallest margin in it (<= 0).
         """
         m = self.margin
-        below = self.transversal & (m <= 0)
+        below = self.transversal & ((m <= 0) if self.strict else (m < 0))
         t = self.t
         return [(float(t[a]), float(t[b - 1]), float(m[a:b].min())) for a, b in self._runs(below)]
 
@@ -231,6 +238,45 @@ class BoundMonitor:
         b = self.bound[self.transversal]
         return max(float(b.max()), 0.0) * (1.0 + margin) if b.size else 0.0
 
+    def ticks_below(self) -> int:
+        """Number of records with the gain below its (defined) bound."""
+        m = self.margin[self.transversal]
+        return int(((m <= 0) if self.strict else (m < 0)).sum())
+
+    def problems(self) -> str | None:
+        """The warning's text (intervals below the bound, records without one), or None."""
+        below = self.intervals_below()
+        fails = self.transversality_failures()
+        if not (below or fails):
+            return None
+        parts = []
+        if below:
+            worst = min(iv[2] for iv in below)
+            spans = ", ".join(f"[{a:.4g}, {b:.4g}] s" for a, b, _ in below[:5])
+            more = f" and {len(below) - 5} more" if len(below) > 5 else ""
+            parts.append(
+                f"gain below its lower bound in {len(below)} interval(s): {spans}{more}; "
+                f"worst margin {worst:.4g}; smallest gain with 10% margin "
+                f"{self.smallest_gain():.4g}; {self.ticks_below()} tick(s) below"
+            )
+        if fails:
+            spans = ", ".join(
+                f"[{f['t0']:.4g}, {f['t1']:.4g}] s ({', '.join(f['names'])})" for f in fails[:5]
+            )
+            more = f" and {len(fails) - 5} more" if len(fails) > 5 else ""
+            parts.append(f"{self.failure} in {len(fails)} interval(s): {spans}{more}")
+        return "; ".join(parts)
+
+    def exact_summary(self) -> dict[str, Any]:
+        """JSON-able ``{"ticks_below", "intervals_below": [[t0, t1], ...], "max_bound",
+        "min_margin", "undefined": [{"t0", "t1", "names"}, ...]}`` (``summary.json``)."""
+        b = self.bound[self.transversal]
+        return {"ticks_below": self.ticks_below(),
+                "intervals_below": [[a, c] for a, c, _ in self.intervals_below()],
+                "max_bound": float(b.max()) if b.size else 0.0,
+                "min_margin": self.min_margin(),
+                "undefined": self.transversality_failures()}
+
     def report(self, warn: bool = True, stacklevel: int = 2) -> dict[str, Any]:
         """Summarise the run; issue one `BoundWarning` if anything went wrong.
 
@@ -241,35 +287,17 @@ class BoundMonitor:
             "transversality_failures": [{"t0", "t1", "names"}, ...], "n_records",
             "smallest_gain"}`` (``smallest_gain`` with the default 10 % margin).
         """
-        below = self.intervals_below()
-        fails = self.transversality_failures()
         summary = {
             "name": self.name,
             "min_margin": self.min_margin(),
-            "intervals_below": [list(iv) for iv in below],
-            "transversality_failures": fails,
+            "intervals_below": [list(iv) for iv in self.intervals_below()],
+            "transversality_failures": self.transversality_failures(),
             "n_records": self._n,
             "smallest_gain": self.smallest_gain(),
         }
-        if warn and (below or fails):
-            parts = []
-            if below:
-                worst = min(iv[2] for iv in below)
-                spans = ", ".join(f"[{a:.4g}, {b:.4g}] s" for a, b, _ in below[:5])
-                more = f" and {len(below) - 5} more" if len(below) > 5 else ""
-                parts.append(
-                    f"gain below its lower bound in {len(below)} interval(s): {spans}{more}; "
-                    f"worst margin {worst:.4g}; smallest gain with 10% margin "
-                    f"{summary['smallest_gain']:.4g}"
-                )
-            if fails:
-                spans = ", ".join(
-                    f"[{f['t0']:.4g}, {f['t1']:.4g}] s ({', '.join(f['names'])})" for f in fails[:5]
-                )
-                more = f" and {len(fails) - 5} more" if len(fails) > 5 else ""
-                parts.append(f"transversality failed in {len(fails)} interval(s): {spans}{more}")
-            warnings.warn(f"{self.name}: " + "; ".join(parts), BoundWarning,
-                          stacklevel=stacklevel)
+        problem = self.problems() if warn else None
+        if problem is not None:
+            warnings.warn(f"{self.name}: {problem}", BoundWarning, stacklevel=stacklevel)
         return summary
 
     def __repr__(self) -> str:

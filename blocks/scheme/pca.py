@@ -14,12 +14,15 @@ from __future__ import annotations
 
 from typing import Any
 
+import casadi as ca
 import numpy as np
 
-from ..constraints.bounds import PCBoundCheck
+from ..constraints.bounds import symbolic_paper
+from ..constraints.checks import PCBoundCheck
 from ..constraints.constraint import ConstraintSet
+from ..constraints.exact import symbolic_exact
 from ..core import Block, Input, Output
-from .switching import AdaptiveGain, BoundReporting, normalised_action, symbolic_bound
+from .switching import AdaptiveGain, BoundReporting, normalised_action
 
 __all__ = ["PCASwitchingLaw"]
 
@@ -37,9 +40,12 @@ class PCASwitchingLaw(BoundReporting, Block):
     alpha : float
         Cutoff α_PC of the PCA filter (for the u+ bound, eq 23), rad/s.
     check_bound : bool
-        Evaluate the eq (22)-(23) bound at active ticks (outputs ``bound``, ``transversal``).
+        Evaluate the eq (22)-(23) bound (outputs ``bound``, ``transversal``) and the exact one
+        (``exact_bound``, ``exact_feasible``) at active ticks.
     adaptive : AdaptiveGain, optional
-        Follow the bound instead of the fixed ``amplitude`` (`blocks.scheme.switching`).
+        Follow a bound instead of the fixed ``amplitude`` (`blocks.scheme.switching`).
+    check : str
+        The bound the run's `BoundWarning` is about: "exact" (default) or "paper".
     period : float, keyword-only
         Sample period T_PC, s.
     """
@@ -54,14 +60,17 @@ class PCASwitchingLaw(BoundReporting, Block):
     bound = Output(1, feedthrough=True, doc="lower bound on ||u_SMp|| (0: none active)")
     transversal = Output(1, feedthrough=True, doc="1 if the transversality condition holds")
     gain = Output(1, feedthrough=True, doc="the amplitude ||u_SMp|| applied at this tick")
+    exact_bound = Output(1, feedthrough=True, doc="least amplitude that holds the active "
+                         "constraints (blocks.constraints.exact; 0: none active or none holds)")
+    exact_feasible = Output(1, feedthrough=True, doc="0 where no amplitude holds them")
     gain_name = "u_PC+"
     bound_check = PCBoundCheck
 
     def __init__(self, constraints: ConstraintSet, amplitude: float, alpha: float,
-                 check_bound: bool = True, adaptive: AdaptiveGain | None = None, *,
-                 period: Any) -> None:
+                 check_bound: bool = True, adaptive: AdaptiveGain | None = None,
+                 check: str = "exact", *, period: Any) -> None:
         super().__init__(period=period)
-        self._init_law(constraints, amplitude, alpha, check_bound, adaptive)
+        self._init_law(constraints, amplitude, alpha, check_bound, adaptive, check)
         self.m = self.cset.n
 
     def _law(self, x: Any, u: list[np.ndarray]) -> tuple[np.ndarray, ...]:
@@ -69,24 +78,22 @@ class PCASwitchingLaw(BoundReporting, Block):
         sigma, grad, phi, active, k = self.cset.evaluate(p_star, p_star_dot)
         phi = phi.copy()
         if max(phi.tolist()) < 0.0:  # nothing active (eq 20); cheaper than active.any()
-            return self._u0, phi, self._zero, self._one, self._gain(x, 0.0)
+            return (self._u0, phi, self._zero, self._one, self._gain(x, 0.0), self._zero,
+                    self._one)
         if not self.check_bound:
-            return normalised_action(k, self.amplitude), phi, self._zero, self._one, \
-                self._fixed_gain
-        res = self._bound(u[2], u[3], u[4], p_star, p_star_dot)
-        if not res.transversal:
-            gain = self._gain(x, None)
-            return normalised_action(k, float(gain[0])), phi, self._zero, self._zero, gain
-        gain = self._gain(x, res.amplitude_bound)
-        return (normalised_action(k, float(gain[0])), phi, np.array([res.amplitude_bound]),
-                self._one, gain)
+            return (normalised_action(k, self.amplitude), phi, self._zero, self._one,
+                    self._fixed_gain, self._zero, self._one)
+        bound, trans, gain, exact, feasible = self._bound_outputs(
+            self._bound(u[2], u[3], u[4], p_star, p_star_dot), x)
+        return normalised_action(k, float(gain[0])), phi, bound, trans, gain, exact, feasible
 
-    def _symbolic_terms(self, u: list[Any]) -> tuple[Any, Any, Any, Any]:
-        """(k, φ, amplitude bound, transversal) as CasADi expressions."""
+    def _symbolic_terms(self, u: list[Any]) -> tuple[Any, ...]:
+        """(k, φ, amplitude bound, transversal, exact bound, feasible) in CasADi."""
         _, _, phi, _, k = self.cset._eval(u[0], u[1])  # the same CasADi function
         if not self.check_bound:
-            return k, phi, 0.0, 1.0
+            return k, phi, 0.0, 1.0, 0.0, 1.0
         D, gram, active = self._bound._f(u[0], u[1], u[2], u[3], u[4])
-        bound, trans = symbolic_bound(D, gram, active, self.cset.n, self._bound.grad_tol,
+        bound, trans = symbolic_paper(D, gram, active, self.cset.n, self._bound.grad_tol,
                                       self._bound.rtol)
-        return k, phi, bound, trans
+        exact, feasible = symbolic_exact(D, gram, active, self._bound.grad_tol)
+        return k, phi, bound, trans, ca.if_else(feasible, exact, 0.0), feasible

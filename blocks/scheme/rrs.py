@@ -14,8 +14,10 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ..constraints.bounds import RRBoundCheck
+from ..constraints.bounds import symbolic_paper
+from ..constraints.checks import RRBoundCheck
 from ..constraints.constraint import ConstraintSet
+from ..constraints.exact import symbolic_exact
 from ..core import (
     Block,
     Input,
@@ -26,7 +28,7 @@ from ..core import (
     same_values,
 )
 from ..robot.redundancy import NullSpaceBasis, svd_null_basis
-from .switching import AdaptiveGain, BoundReporting, normalised_action, symbolic_bound
+from .switching import AdaptiveGain, BoundReporting, normalised_action
 
 __all__ = ["NullSpace", "RRSSwitchingLaw", "RedundancyResolution"]
 
@@ -131,9 +133,11 @@ class RRSSwitchingLaw(BoundReporting, Block):
     m : int
         Task coordinates.
     check_bound : bool
-        Evaluate the eq (30)-(31) bound at active ticks.
+        Evaluate the eq (30)-(31) bound and the exact one at active ticks.
     adaptive : AdaptiveGain, optional
-        Follow the bound instead of the fixed ``amplitude`` (`blocks.scheme.switching`).
+        Follow a bound instead of the fixed ``amplitude`` (`blocks.scheme.switching`).
+    check : str
+        The bound the run's `BoundWarning` is about: "exact" (default) or "paper".
     period : float, keyword-only
         Sample period T_RR, s.
 
@@ -157,14 +161,17 @@ class RRSSwitchingLaw(BoundReporting, Block):
     bound = Output(1, feedthrough=True, doc="lower bound on ||u_SMb|| (0: none active)")
     transversal = Output(1, feedthrough=True, doc="1 if the transversality condition holds")
     gain = Output(1, feedthrough=True, doc="the amplitude ||u_SMb|| applied at this tick")
+    exact_bound = Output(1, feedthrough=True, doc="least amplitude that holds the active "
+                         "constraints (blocks.constraints.exact; 0: none active or none holds)")
+    exact_feasible = Output(1, feedthrough=True, doc="0 where no amplitude holds them")
     gain_name = "u_RR+"
     bound_check = RRBoundCheck
 
     def __init__(self, constraints: ConstraintSet, amplitude: float, alpha: float, m: int = 3,
-                 check_bound: bool = True, adaptive: AdaptiveGain | None = None, *,
-                 period: Any) -> None:
+                 check_bound: bool = True, adaptive: AdaptiveGain | None = None,
+                 check: str = "exact", *, period: Any) -> None:
         super().__init__(period=period)
-        self._init_law(constraints, amplitude, alpha, check_bound, adaptive)
+        self._init_law(constraints, amplitude, alpha, check_bound, adaptive, check)
         self.n, self.m = self.cset.n, check_size("RRSSwitchingLaw", "m", m)
 
     def initial_state(self) -> tuple[Any, Any]:
@@ -199,34 +206,32 @@ class RRSSwitchingLaw(BoundReporting, Block):
         """The outputs from the held evaluation ``h`` and the gain state ``x``."""
         q, qd, B, action, phi, any_active, k = h
         if not any_active:
-            return action, phi, self._zero, self._one, self._gain(x, 0.0)
+            return action, phi, self._zero, self._one, self._gain(x, 0.0), self._zero, self._one
         if not self.check_bound:
-            return action, phi, self._zero, self._one, self._fixed_gain
-        res = self._bound(q, qd, B, u[3].dot(u[4]), u[5])
-        if not res.transversal:
-            gain = self._gain(x, None)
-            return self._scaled(action, k, gain), phi, self._zero, self._zero, gain
-        gain = self._gain(x, res.amplitude_bound)
-        return self._scaled(action, k, gain), phi, np.array([res.amplitude_bound]), self._one, gain
+            return action, phi, self._zero, self._one, self._fixed_gain, self._zero, self._one
+        bound, trans, gain, exact, feasible = self._bound_outputs(
+            self._bound(q, qd, B, u[3].dot(u[4]), u[5]), x)
+        return self._scaled(action, k, gain), phi, bound, trans, gain, exact, feasible
 
     def _scaled(self, action: np.ndarray, k: np.ndarray, gain: np.ndarray) -> np.ndarray:
         """The action with the applied amplitude (the fixed one's array as computed)."""
         return action if self.adaptive is None else normalised_action(k, float(gain[0]))
 
-    def _symbolic_terms(self, u: list[Any]) -> tuple[Any, Any, Any, Any]:
-        """(B^T k, φ, amplitude bound, transversal) as CasADi expressions."""
+    def _symbolic_terms(self, u: list[Any]) -> tuple[Any, ...]:
+        """(B^T k, φ, amplitude bound, transversal, exact bound, feasible) in CasADi."""
         B = ca.reshape(u[2], self.n, self.n).T  # matrix ports arrive row by row
         _, _, phi, _, k = self.cset._eval(u[0], u[1])  # the same CasADi function
         if not self.check_bound:
-            return ca.mtimes(B.T, k), phi, 0.0, 1.0
+            return ca.mtimes(B.T, k), phi, 0.0, 1.0, 0.0, 1.0
         jpinv = ca.reshape(u[3], self.m, self.n).T
         F, gram, active = self._bound._f(u[0], u[1], B, ca.mtimes(jpinv, u[4]), u[5])
         # rank B <= n - m (its columns beyond the degrees of redundancy are zero): with more
         # active constraints the projected Gram matrix is singular, and the numeric
         # eigenvalue test (eig_min <= rtol eig_max, rtol >> roundoff) always fails there
-        bound, trans = symbolic_bound(F, gram, active, self.n - self.m, self._bound.grad_tol,
+        bound, trans = symbolic_paper(F, gram, active, self.n - self.m, self._bound.grad_tol,
                                       self._bound.rtol)
-        return ca.mtimes(B.T, k), phi, bound, trans
+        exact, feasible = symbolic_exact(F, gram, active, self._bound.grad_tol)
+        return ca.mtimes(B.T, k), phi, bound, trans, ca.if_else(feasible, exact, 0.0), feasible
 
 
 class RedundancyResolution(Block):

@@ -1,46 +1,51 @@
 """What the PCA and RRS switching laws share: the pseudo-code's normalised action, the
-optional adaptive amplitude that follows the u+ bound, and the replay of the logged bound and
-gain into a `BoundMonitor` after a run.
+optional adaptive amplitude that follows a bound, and the replay of the logged bounds and gain
+into two `BoundMonitor` s (eqs 22/30 and the exact bound) after a run.
+
+Bounds
+------
+At every active tick a law evaluates both the bound of eqs (22)-(23) / (30)-(31) (output
+``bound``, with ``transversal``) and the exact least amplitude of
+`blocks.constraints.exact` (``exact_bound``, with ``exact_feasible``: 0 where no amplitude
+holds the active constraints). ``check`` says which one the run's `BoundWarning` is about
+("exact" by default; the other is quoted in the same warning).
 
 Adaptive gains
 --------------
 Section 6 asks for switching gains "as close as possible to their lower bounds" to limit
 chattering; Section 7.3 fixes them by hand. With ``adaptive=AdaptiveGain(margin, floor,
-release)`` a law applies at tick k the amplitude
+release, ceiling, follow)`` a law applies at tick k the amplitude
 
-    target_k = (1 + margin) · A+_k            (A+_k: the amplitude bound of eqs 22-23 / 30-31)
+    target_k = (1 + margin) · A+_k            (A+_k: the bound followed, in amplitude form)
     A_k      = min(ceiling, max(floor, target_k, a A_{k−1} + (1 − a) target_k)),
     a        = exp(−T / release)
 
-(target_k = 0 when nothing is active). The rise to a higher bound is immediate and only the
-decay is low-pass filtered: a filtered rise would lag a rising bound and leave the gain
-below it, which is what the bound exists to prevent. The ceiling (optional) is there
-because the bound is a continuous-time sufficient condition that grows as 1/eig_min where
-the projected gradients of active constraints are nearly parallel: on Section 7 the RRS
-bound exceeds the paper's gain at 139 ticks (about 70 ms), by up to 226 times, and
-following it there drives the 0.5 ms / 5 ms loop unstable (the ceiling study,
-docs/comparison.md). At the ceiling the gain may be below the bound, and the bound monitor
-reports those ticks as it does for fixed gains. Where transversality fails the bound is
-undefined (``nan``): the law then applies the fixed amplitude it was given (Section 7.3's
-hand-tuned value). Holding a small previous amplitude instead let three side-plane
-constraints of Section 7 (p4f-p6f, more than the two degrees of redundancy) be violated by
-7 cm; holding a large one (after a spike of the bound) kept gains of ~300 for a whole
-failure interval. A_{k−1} is the law's discrete state.
+(target_k = 0 when nothing is active); ``follow`` is "paper" (eqs 22-23 / 30-31) or "exact".
+The rise to a higher bound is immediate and only the decay is low-pass filtered: a filtered
+rise would lag a rising bound and leave the gain below it. The ceiling (optional) caps the
+gain; at the ceiling the gain may be below the bound, and the bound monitor reports those
+ticks as it does for fixed gains. Where the bound followed is undefined (eqs 22/30 without
+transversality, or an infeasible exact LP) the law applies the fixed amplitude it was given
+(Section 7.3's hand-tuned value). A_{k−1} is the law's discrete state. Why these choices
+(the ceiling, the fallback): docs/choices.md.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from ..constraints.monitor import BoundMonitor
+from ..constraints.monitor import BoundMonitor, BoundWarning
 
 #: ||k|| at or below which the action is switched off (pseudo-code lines 5-6).
 K_TOL = 1e-6
+#: The bounds a law evaluates: eqs (22)/(30), and the exact one.
+BOUNDS = ("paper", "exact")
 
 
 def normalised_action(k: np.ndarray, amplitude: float) -> np.ndarray:
@@ -55,40 +60,6 @@ def symbolic_action(k: Any, amplitude: Any) -> Any:
     """`normalised_action` as a CasADi expression."""
     nk = ca.sqrt(ca.dot(k, k))
     return ca.if_else(nk <= K_TOL, ca.DM.zeros(k.numel()), k * (-amplitude / nk))
-
-
-def symbolic_bound(terms: Any, gram: Any, active: Any, rank_limit: int | None,
-                   grad_tol: float, rtol: float) -> tuple[Any, Any]:
-    """(amplitude bound, transversal) of `blocks.constraints.bounds._gains` as CasADi
-    expressions over a symbolic active set (0/1 column), eqs (22)/(30).
-
-    The closed forms are the numeric ones for h <= 2 active constraints (the two active rows
-    are picked exactly by 0/1 weights). With h >= 3 (and h <= ``rank_limit``) the smallest
-    eigenvalue of the Gram matrix has no closed form here: the bound is inf, which the
-    compiled run reports as a non-finite logged value naming this output.
-    """
-    N = active.numel()
-    h = ca.sum1(active)
-    count = ca.cumsum(active)
-    first, second = active * (count == 1), active * (count == 2)
-    gd = ca.diag(gram)
-    a, d = ca.dot(first, gd), ca.dot(second, gd)
-    b = ca.mtimes(ca.mtimes(first.T, gram), second)
-    eig_max2 = 0.5 * (a + d) + ca.hypot(0.5 * (a - d), b)
-    eig_min = ca.if_else(h == 1, a, (a * d - b * b) / eig_max2)
-    eig_max = ca.if_else(h == 1, a, eig_max2)
-    k_norm = ca.sqrt(ca.fmax(ca.mtimes(ca.mtimes(active.T, gram), active), 0.0))
-    min_diag = ca.mmin(ca.if_else(active > 0.5, gd, ca.DM.ones(N) * np.inf))
-    fails = ca.logic_or(min_diag <= grad_tol * grad_tol,
-                        ca.logic_or(eig_min <= rtol * eig_max, k_norm <= grad_tol))
-    amp = ca.dot(active, ca.fmax(terms, 0.0)) / eig_min * k_norm
-    over = h > rank_limit if rank_limit is not None else ca.DM(0)
-
-    def pick(none: float, fail: float, ok: Any) -> Any:
-        return ca.if_else(h < 0.5, none, ca.if_else(over, fail, ca.if_else(
-            h > 2.5, np.inf, ca.if_else(fails, fail, ok))))
-
-    return pick(0.0, 0.0, amp), pick(1.0, 0.0, 1.0)
 
 
 @dataclass(frozen=True)
@@ -108,12 +79,16 @@ class AdaptiveGain:
         Largest amplitude ever applied (> floor), or None for none. Where (1 + margin) times
         the bound exceeds it the gain stays at the ceiling and the bound monitor reports the
         ticks below the bound.
+    follow : str
+        The bound followed: "paper" (eqs 22-23 / 30-31) or "exact"
+        (`blocks.constraints.exact`).
     """
 
     margin: float
     floor: float
     release: float
     ceiling: float | None = None
+    follow: str = "paper"
 
     def checked(self, who: str) -> AdaptiveGain:
         """Itself, or a `ParameterError` naming the bad field."""
@@ -131,6 +106,9 @@ class AdaptiveGain:
                                   and c > self.floor):
             raise ParameterError(f"{who}: AdaptiveGain.ceiling must be None or finite and > "
                                  f"floor ({self.floor}), got {c!r}")
+        if self.follow not in BOUNDS:
+            raise ParameterError(f"{who}: AdaptiveGain.follow must be one of {BOUNDS}, got "
+                                 f"{self.follow!r}")
         return self
 
 
@@ -149,7 +127,8 @@ class BoundReporting:
     tunable = ("amplitude",)
 
     def _init_law(self, constraints: Any, amplitude: float, alpha: float,
-                  check_bound: bool, adaptive: AdaptiveGain | None = None) -> None:
+                  check_bound: bool, adaptive: AdaptiveGain | None = None,
+                  check: str = "exact") -> None:
         """The parameters both laws validate and keep (eqs 20-21, 28-29)."""
         from ..constraints.constraint import ConstraintSet
         from ..core import ParameterError, check_flag, check_positive
@@ -162,6 +141,10 @@ class BoundReporting:
         self.amplitude = check_positive(who, "amplitude", amplitude)
         self.alpha = check_positive(who, "alpha", alpha)
         self.check_bound = check_flag(who, "check_bound", check_bound)
+        if check not in BOUNDS:
+            raise ParameterError(f"{who}: parameter 'check' must be one of {BOUNDS}, got "
+                                 f"{check!r}")
+        self.check = check
         self._bound = self.bound_check(constraints, self.alpha) if self.check_bound else None
         self._u0 = np.zeros(constraints.n)  # the action when nothing is active
         self._zero = np.zeros(1)
@@ -195,7 +178,8 @@ class BoundReporting:
         return None if self.adaptive is None else np.array([self.adaptive.floor])
 
     def output(self, t: float, x: Any, u: list[np.ndarray]) -> tuple[np.ndarray, ...]:
-        """u, φ, bound, transversal and the applied gain (the law's ``_law``)."""
+        """u, φ, bound, transversal, the applied gain, the exact bound and its feasibility
+        (the law's ``_law``)."""
         return self._law(x, u)
 
     def update(self, t: float, x: Any, u: list[np.ndarray]) -> Any:
@@ -206,21 +190,25 @@ class BoundReporting:
     def _law(self, x: Any, u: list[np.ndarray]) -> tuple[np.ndarray, ...]:
         raise NotImplementedError
 
-    # symbolic form (compiled mode): the laws give (k, φ, bound, transversal) in
-    # `_symbolic_terms`; the applied gain and the action are composed here as in `_gain`
-    def _symbolic_terms(self, u: list[Any]) -> tuple[Any, Any, Any, Any]:
+    # symbolic form (compiled mode): the laws give (k, φ, bound, transversal, exact,
+    # feasible) in `_symbolic_terms`; the applied gain and the action are composed here
+    def _symbolic_terms(self, u: list[Any]) -> tuple[Any, ...]:
         raise NotImplementedError
 
     def symbolic_output(self, t: Any, x: Any, u: list[Any]) -> tuple[Any, ...]:
-        """u, φ, bound, transversal and the applied gain as CasADi expressions."""
-        k, phi, bound, trans = self._symbolic_terms(u)
-        gain = self._symbolic_gain(x, bound, trans)
-        return symbolic_action(k, gain), phi, bound, trans, gain
+        """The outputs of `output` as CasADi expressions."""
+        k, phi, bound, trans, exact, feas = self._symbolic_terms(u)
+        gain = self._symbolic_gain(x, *((exact, feas) if self._follows_exact else (bound, trans)))
+        return symbolic_action(k, gain), phi, bound, trans, gain, exact, feas
 
     def symbolic_update(self, t: Any, x: Any, u: list[Any]) -> Any:
         return x if self.adaptive is None else self.symbolic_output(t, x, u)[4]
 
-    def _symbolic_gain(self, x: Any, bound: Any, trans: Any) -> Any:
+    @property
+    def _follows_exact(self) -> bool:
+        return self.adaptive is not None and self.adaptive.follow == "exact"
+
+    def _symbolic_gain(self, x: Any, bound: Any, defined: Any) -> Any:
         a = self.adaptive
         if a is None:
             return self.amplitude
@@ -229,7 +217,18 @@ class BoundReporting:
         gain = ca.fmax(ca.fmax(a.floor, target), filtered)
         if a.ceiling is not None:
             gain = ca.fmin(gain, a.ceiling)
-        return ca.if_else(trans > 0.5, gain, self.amplitude)  # as `_gain`
+        return ca.if_else(defined > 0.5, gain, self.amplitude)  # as `_gain`
+
+    def _bound_outputs(self, res: Any, x: Any) -> tuple[np.ndarray, ...]:
+        """(bound, transversal, gain, exact, feasible) of an active tick's `BoundResult`."""
+        feasible = math.isfinite(res.exact)
+        if self._follows_exact:
+            gain = self._gain(x, res.exact if feasible else None)
+        else:
+            gain = self._gain(x, res.amplitude_bound if res.transversal else None)
+        return ((np.array([res.amplitude_bound]), self._one) if res.transversal else
+                (self._zero, self._zero)) + (gain, np.array([res.exact]) if feasible else
+                                             self._zero, self._one if feasible else self._zero)
 
     def _gain(self, x: np.ndarray | None, amplitude_bound: float | None) -> np.ndarray:
         """The amplitude applied at this tick (module docstring); ``None``: bound undefined
@@ -245,20 +244,24 @@ class BoundReporting:
         gain = max(a.floor, target, filtered)
         return np.array([gain if a.ceiling is None else min(gain, a.ceiling)])
 
-    def _monitor(self, logs: dict[str, tuple[np.ndarray, np.ndarray]]) -> BoundMonitor:
+    def _monitor(self, logs: dict[str, tuple[np.ndarray, np.ndarray]], exact: bool = False
+                 ) -> BoundMonitor:
         t, phi = logs["phi"]
-        bound = logs["bound"][1][:, 0]
-        trans = logs["transversal"][1][:, 0] > 0.5
+        bound = logs["exact_bound" if exact else "bound"][1][:, 0]
+        trans = logs["exact_feasible" if exact else "transversal"][1][:, 0] > 0.5
         gain = logs["gain"][1][:, 0] if "gain" in logs else np.full(len(t), self.amplitude)
-        mon = BoundMonitor(f"{self.name} ({self.gain_name} amplitude)",
-                           period=float(self.period), capacity=max(len(t), 1))
+        which = "exact bound" if exact else f"eq ({'22' if self.gain_name == 'u_PC+' else '30'})"
+        mon = BoundMonitor(f"{self.name} ({self.gain_name} amplitude, {which})",
+                           period=float(self.period), capacity=max(len(t), 1),
+                           failure="no amplitude holds the active constraints" if exact
+                           else "transversality failed", strict=not exact)
         arr = np.array(self.cset.names, dtype=object)
         for i in np.flatnonzero((phi >= 0).any(axis=1)):
             mon.record(float(t[i]), float(bound[i]), float(gain[i]), tuple(arr[phi[i] >= 0]),
                        bool(trans[i]))
         return mon
 
-    def bound_monitor(self, results: Any) -> BoundMonitor:
+    def bound_monitor(self, results: Any, exact: bool = False) -> BoundMonitor:
         """The `BoundMonitor` of a finished run, from its results (e.g. to ask
         ``smallest_gain(margin=0.2)``, Section 6's guideline).
 
@@ -266,16 +269,32 @@ class BoundReporting:
         ----------
         results : diagrams.Results
             Results of a run in which this block's outputs were logged.
+        exact : bool
+            The exact bound's monitor instead of that of eqs (22)/(30).
         """
-        ports = [p for p in ("phi", "bound", "transversal", "gain")
-                 if f"{self.name}.{p}" in results]
+        ports = [p for p in ("phi", "bound", "transversal", "gain", "exact_bound",
+                             "exact_feasible") if f"{self.name}.{p}" in results]
         return self._monitor({p: (results.time(f"{self.name}.{p}"), results[f"{self.name}.{p}"])
-                              for p in ports})
+                              for p in ports}, exact)
 
     def summarize(self, logs: dict[str, tuple[np.ndarray, np.ndarray]]) -> dict[str, Any] | None:
-        """After a run: the bound check of the logged ticks (`BoundMonitor.report`): one
-        `BoundWarning` when the gain was below its bound or transversality failed."""
+        """After a run: both bound checks of the logged ticks (`BoundMonitor.report`, the
+        exact one under ``"exact"``); one `BoundWarning` when the gain was below the bound
+        of ``check`` (or it was undefined), quoting the other."""
         if not {"phi", "bound", "transversal"} <= logs.keys():
             return None
-        # the simulator re-issues a warning raised here at the line of the user's run() call
-        return self._monitor(logs).report()
+        paper = self._monitor(logs)
+        rep = paper.report(warn=False)
+        if not {"exact_bound", "exact_feasible"} <= logs.keys():
+            paper.report()
+            return rep
+        exact = self._monitor(logs, exact=True)
+        rep["exact"] = exact.exact_summary()
+        first, second = (exact, paper) if self.check == "exact" else (paper, exact)
+        problem = first.problems()
+        if problem is not None:
+            other = second.problems() or "holds at every tick"
+            # the simulator re-issues a warning raised here at the line of the user's run()
+            warnings.warn(f"{first.name}: {problem} [{second.name}: {other}]", BoundWarning,
+                          stacklevel=2)
+        return rep

@@ -329,4 +329,5 @@ def _bound_summary(rep: dict[str, Any] | None) -> dict[str, Any] | None:
         "intervals_below": rep["intervals_below"],
         "transversality_failures": rep["transversality_failures"],
         "smallest_gain_10pct": rep["smallest_gain"],
+        **({"exact": rep["exact"]} if "exact" in rep else {}),
     }
