@@ -1,23 +1,32 @@
 """Per-call cost of constraint evaluation and of the u+ bound checks.
 
-Run: /work/venv/bin/python bench/constraints.py
+Run: /work/venv/bin/python bench/constraints.py [--json]
 
 * PCA: the 4 canvas planes of eqs (32)-(35) in R^3.
 * RRS-sized: the 18 constraints of eqs (36)-(39) in R^5 on a stand-in kinematic chain
   (a standard-DH chain with PUMA-like lengths, built here; not the project's robot model).
 * Bound functions (eqs 22-23, 30-31) with 1 and 2 active constraints, the compiled checks
   PCBoundCheck / RRBoundCheck, BoundMonitor.record and the SAA constraints (11)-(12).
+* The exact bound (`blocks.constraints.exact`, the LP over the switched fields) for h = 1..4
+  active constraints: the compiled closed form against HiGHS (`scipy.optimize.linprog`), and
+  eq (22)/(30) alone against the whole per-tick check (eq 22/30 and the exact bound).
+
+``--json`` prints the figures as one JSON object (label -> µs per call) instead.
 """
 
 from __future__ import annotations
 
+import json
 import math
+import sys
 import timeit
 
 import casadi as ca
 import numpy as np
 
 from blocks.constraints import BoundMonitor, PCBoundCheck, RRBoundCheck, pc_bound, rr_bound
+from blocks.constraints.bounds import GRAD_TOL, RTOL, _gains, _paper_numeric
+from blocks.constraints.exact import exact_amplitude, exact_amplitude_highs
 from blocks.constraints.speed import sigma_SA_J, sigma_SA_W
 from diagrams.cases.section7.constraints import pca_canvas, rrs_constraints
 
@@ -52,15 +61,45 @@ def stand_in_chain(q: ca.SX) -> tuple[ca.SX, ca.SX]:
     return pts, beta
 
 
+FIGURES: dict[str, float] = {}
+QUIET = "--json" in sys.argv
+
+
+def say(text: str) -> None:
+    if not QUIET:
+        print(text)
+
+
 def row(label: str, fn, number: int) -> None:
-    """Print one timing line."""
-    print(f"  {label:<58s} {per_call_us(fn, number):7.2f}")
+    """Time ``fn``; print one line (or keep it for --json)."""
+    us = FIGURES[label] = per_call_us(fn, number)
+    say(f"  {label:<58s} {us:7.2f}")
+
+
+def exact_rows(rng: np.random.Generator) -> None:
+    """The exact bound per h: closed form, HiGHS; the paper's bound alone and the whole check."""
+    say("Exact bound (LP over the switched fields), µs per call")
+    for h in (1, 2, 3, 4):
+        G = rng.normal(size=(6, h))
+        gram, d = G.T @ G, np.abs(rng.normal(size=h))  # positive terms: a real LP
+        names = tuple(map(str, range(h)))
+        exact_amplitude(d, gram, GRAD_TOL)  # build (and cache) the compiled closed form
+        if h <= 3:
+            row(f"exact h={h}: closed form (compiled CasADi)",
+                lambda d=d, g=gram: exact_amplitude(d, g, GRAD_TOL), 5_000)
+        row(f"exact h={h}: HiGHS (scipy linprog)",
+            lambda d=d, g=gram: exact_amplitude_highs(d, g, GRAD_TOL), 100)
+        row(f"eq (22)/(30) alone h={h}",
+            lambda d=d, g=gram: _paper_numeric(d, g, GRAD_TOL, RTOL), 5_000)
+        row(f"per-tick check h={h}: eq (22)/(30) + exact (_gains)",
+            lambda d=d, g=gram, nm=names: _gains(d, g, nm, None, "", GRAD_TOL, RTOL, False),
+            5_000 if h <= 3 else 100)
 
 
 def main() -> None:
     rng = np.random.default_rng(0)
     n, m = 50_000, 20_000
-    print("ConstraintSet (compiled, bound buffers), µs per call")
+    say("ConstraintSet (compiled, bound buffers), µs per call")
     pca = pca_canvas()
     p, pd = np.array([0.78, 0.06, 0.1]), np.array([0.0, 0.5, 0.1])
     row("PCA 4 planes in R^3: evaluate (sigma, grad, phi, active, k)",
@@ -79,7 +118,7 @@ def main() -> None:
     raw = rrs._eval.fn
     row("(RRS evaluate as a plain casadi call with numpy args)", lambda: raw(q, qd), 20_000)
 
-    print("Bounds (eqs 22-23, 30-31), µs per call")
+    say("Bounds (eqs 22-23, 30-31), µs per call")
     z3 = np.zeros(3)
     g1 = np.array([[0.0], [1.0], [0.0]])
     g2 = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
@@ -113,10 +152,13 @@ def main() -> None:
     k = iter(range(10**9))
     row("BoundMonitor.record", lambda: mon.record(next(k) * 5e-4, 0.1, 0.15, names_a), m)
 
-    print("SAA constraints (eqs 11-12), µs per call")
+    say("SAA constraints (eqs 11-12), µs per call")
     v3, v5 = np.array([0.3, 0.4, 0.1]), rng.normal(size=5)
     row("sigma_SA_W", lambda: sigma_SA_W(v3, 0.6), n)
     row("sigma_SA_J", lambda: sigma_SA_J(v5, 1.0), n)
+    exact_rows(rng)
+    if QUIET:
+        print(json.dumps(FIGURES, indent=1))
 
 
 if __name__ == "__main__":

@@ -402,3 +402,41 @@ def test_claims_of_fig12_and_the_task(case, raw):
     c = claim(case, "task completes")
     assert c["holds"] == bool(lam[-1] >= 2 * math.pi)
     assert c["numbers"]["t_finish"] == pytest.approx(case.results.time("lam.lam")[-1], abs=1e-12)
+
+
+@pytest.mark.parametrize("law,amp", [("pca", "u_SMp"), ("rrs", "u_SMb")])
+def test_exact_bound_summary(case, law, amp):
+    """``u_plus.<law>.exact`` against the logged exact bound and gain; for the RRS, the
+    README's statements about the default run's warning."""
+    res, prm = case.results, case.model.params
+    a = float(getattr(prm, amp))
+    active = (res[f"{law}.law.phi"] >= 0).any(axis=1)
+    feasible = res[f"{law}.law.exact_feasible"][:, 0] > 0.5
+    exact, paper = res[f"{law}.law.exact_bound"][:, 0], res[f"{law}.law.bound"][:, 0]
+    trans = res[f"{law}.law.transversal"][:, 0] > 0.5
+    rep = case.summary["u_plus"][law]["exact"]
+    rec = active & feasible
+    assert rep["ticks_below"] == int((rec & (exact > a)).sum())
+    assert rep["max_bound"] == pytest.approx(exact[rec].max(), rel=1e-12)
+    assert rep["min_margin"] == pytest.approx(a - exact[rec].max(), abs=1e-12)
+    assert rep["undefined"] == [] and rec.sum() == active.sum()  # the LP is always feasible
+    assert (exact[active & trans] <= paper[active & trans] * (1 + 1e-9)).all()  # h <= 2 here
+    if law == "pca":
+        assert rep["ticks_below"] == 0 and rep["intervals_below"] == []
+        return
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    t = res.time("rrs.law.phi")
+    below_paper = active & trans & (paper >= a)
+    assert f"{rep['ticks_below']} tick(s) below [" in readme and rep["ticks_below"] == 20
+    assert f"{int(below_paper.sum())} tick(s) below;" in readme
+    (t0, t1), = rep["intervals_below"]
+    assert f"[{t0:.4g}, {t1:.4g}] s" in readme and f"worst margin {-rep['max_bound'] + a:.4g}" \
+        in readme
+    assert f"largest exact bound of the run is\n{rep['max_bound']:.3g}" in readme
+    # the issue's "least amplitude 2.3-5.7 where eq (30) asks for 5.2-1130": 2.19-5.71
+    assert exact[below_paper].min() == pytest.approx(2.19, abs=0.01)
+    assert exact[below_paper].max() == pytest.approx(5.71, abs=0.01)
+    undefined = active & ~trans
+    lo, hi = exact[undefined].min(), exact[undefined].max()
+    assert f"({lo:.2f}-{hi:.2f})" in readme and hi < a
+    assert t[below_paper].min() <= t0 and t0 == pytest.approx(3.96)
