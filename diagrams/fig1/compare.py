@@ -4,7 +4,10 @@ Variants (`VARIANTS`), each the case's own Fig. 1 diagram with boxes swapped by
 `diagrams.fig1.variants`:
 
 ``fixed``     the paper's sliding modes with the case's fixed switching gains (Section 7.3);
-``adaptive``  the same with gains that follow their u+ bound (`use_adaptive_gains`);
+``adaptive``  the same with gains that follow their u+ bound of eqs (22)/(30) with a ceiling
+              (`use_adaptive_gains`);
+``adaptive-exact``  gains that follow the exact bound with a margin and no ceiling
+              (`use_exact_adaptive_gains`);
 ``qp``        the PCA and the RRS replaced by a projection and a QP (`use_qp`).
 
 Each variant is run once with its blocks timed (`diagrams.profile`), and analysed by the
@@ -40,7 +43,7 @@ import numpy as np
 from ..profile import time_blocks
 from .analysis import held, sigma_along
 from .builder import Fig1Model
-from .variants import use_adaptive_gains, use_qp
+from .variants import use_adaptive_gains, use_exact_adaptive_gains, use_qp
 
 __all__ = ["VARIANTS", "LABELS", "VariantRun", "run_variant", "run_variants", "record",
            "chattering", "violations"]
@@ -49,9 +52,11 @@ __all__ = ["VARIANTS", "LABELS", "VariantRun", "run_variant", "run_variants", "r
 VARIANTS: dict[str, Callable[[Fig1Model], Fig1Model]] = {
     "fixed": lambda model: model,
     "adaptive": use_adaptive_gains,
+    "adaptive-exact": use_exact_adaptive_gains,
     "qp": use_qp,
 }
 LABELS = {"fixed": "sliding mode, fixed gains", "adaptive": "sliding mode, adaptive gains",
+          "adaptive-exact": "sliding mode, gains following the exact bound",
           "qp": "QP (projection + DAQP)"}
 
 
@@ -188,7 +193,8 @@ def record(run: VariantRun) -> dict[str, Any]:
         "chattering": chattering(a),
         "u_plus": {k: None if v is None else {
             "intervals_below": len(v["intervals_below"]),
-            "transversality_failures": len(v["transversality_failures"])}
+            "transversality_failures": len(v["transversality_failures"]),
+            "exact_ticks_below": v["exact"]["ticks_below"] if "exact" in v else None}
             for k, v in u_plus.items()},
         "cost": _costs(run),
         "claims": [{"figure": c["figure"], "claim": c["claim"], "holds": c["holds"]}

@@ -59,6 +59,10 @@ def _rows(r: dict[str, Any]) -> dict[str, str]:
     for k, v in r["u_plus"].items():
         rows[f"u+ bound ({k}): intervals below / transversality failures"] = (
             "—" if v is None else f"{v['intervals_below']} / {v['transversality_failures']}")
+    for k, v in r["u_plus"].items():
+        rows[f"exact bound ({k}): ticks below"] = (
+            "—" if v is None or v.get("exact_ticks_below") is None else
+            str(v["exact_ticks_below"]))
     rows["claims that hold"] = f"{r['claims_held']} of {len(r['claims'])}"
     return rows
 

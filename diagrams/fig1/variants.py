@@ -7,7 +7,8 @@ analysis) is the diagram the paper describes.
 
 ``use_adaptive_gains(model, ...)``
     the PCA and RRS switching laws with `AdaptiveGain` amplitudes (eqs 22-23, 30-31 followed
-    with a margin, `blocks.scheme.switching`).
+    with a margin, `blocks.scheme.switching`); ``use_exact_adaptive_gains`` follows the
+    exact bound instead (`blocks.constraints.exact`), with no ceiling.
 ``use_qp(model, ...)``
     the PCA sub-diagram (Fig. 3) becomes `qp_conditioning` (p*_ref the projection of p_ref
     on the canvas) and the RRS sub-diagram (Fig. 4) becomes `qp_supervisor`, whose
@@ -28,8 +29,8 @@ from blocks.scheme.switching import AdaptiveGain
 from ..diagram import Diagram
 from .builder import Fig1Model
 
-__all__ = ["use_adaptive_gains", "use_qp", "qp_conditioning", "qp_supervisor",
-           "QP_SPEED_HEADROOM"]
+__all__ = ["use_adaptive_gains", "use_exact_adaptive_gains", "use_qp", "qp_conditioning",
+           "qp_supervisor", "QP_SPEED_HEADROOM"]
 
 #: The QP's joint-speed limit sits this fraction above the SAA's q̇_max: the SAA slows the
 #: path when |q̇_d,i| >= q̇_max (eq 12), which a QP saturating exactly at q̇_max would reach
@@ -39,7 +40,7 @@ QP_SPEED_HEADROOM = 0.01
 
 def use_adaptive_gains(model: Fig1Model, margin: float = 0.2, floor_pc: float | None = None,
                        floor_rr: float | None = None, release: float = 0.05,
-                       ceiling: float | None = 1.0) -> Fig1Model:
+                       ceiling: float | None = 1.0, follow: str = "paper") -> Fig1Model:
     """Give the PCA and RRS switching laws adaptive amplitudes (in place; returns ``model``).
 
     Parameters
@@ -55,6 +56,8 @@ def use_adaptive_gains(model: Fig1Model, margin: float = 0.2, floor_pc: float | 
     ceiling : float or None
         Largest amplitude, as a multiple of the fixed one; None: follow the bound however
         high (see docs/comparison.md for what that does on Section 7).
+    follow : str
+        The bound followed: "paper" (eqs 22-23, 30-31) or "exact".
     """
     p = model.params
     T = p.T_s
@@ -62,12 +65,23 @@ def use_adaptive_gains(model: Fig1Model, margin: float = 0.2, floor_pc: float | 
     pca.replace("law", PCASwitchingLaw(
         model.pca_constraints, p.u_SMp, p.alpha_PC, check_bound=True,
         adaptive=AdaptiveGain(margin, floor_pc or 0.01 * p.u_SMp, release,
-                              None if ceiling is None else ceiling * p.u_SMp), period=T))
+                              None if ceiling is None else ceiling * p.u_SMp, follow),
+        period=T))
     rrs.replace("law", RRSSwitchingLaw(
         model.rrs_constraints, p.u_SMb, p.alpha_RR, m=model.task.p.size1(), check_bound=True,
         adaptive=AdaptiveGain(margin, floor_rr or 0.01 * p.u_SMb, release,
-                              None if ceiling is None else ceiling * p.u_SMb), period=T))
+                              None if ceiling is None else ceiling * p.u_SMb, follow),
+        period=T))
     return model
+
+
+def use_exact_adaptive_gains(model: Fig1Model, margin: float = 0.2, release: float = 0.05
+                             ) -> Fig1Model:
+    """`use_adaptive_gains` following the exact bound (`blocks.constraints.exact`) with the
+    relative ``margin`` and no ceiling (the ``adaptive-exact`` variant of ``smcosim compare``).
+    """
+    return use_adaptive_gains(model, margin=margin, release=release, ceiling=None,
+                              follow="exact")
 
 
 def qp_conditioning(model: Fig1Model, solver: str = "daqp") -> Diagram:

@@ -67,6 +67,8 @@ def study_numbers(case: CaseStudy) -> dict[str, Any]:
     ``u_plus_pca`` / ``u_plus_rrs`` are the largest lower bounds of eqs (22)-(23) and
     (30)-(31) met on the run (the bound checker, `BoundMonitor.smallest_gain` at no margin);
     ``bounds_held`` is 1 when every tick's amplitude was above its bound in both laws.
+    ``u_plus_pca_exact`` / ``u_plus_rrs_exact`` and ``exact_held_*`` are the same for the
+    exact bound (`blocks.constraints.exact`).
     """
     s, res, law = case.summary, case.results, case.model.diagram
     pca_v = max(v["max_violation_p_ref_star"] for v in s["pca"].values())
@@ -79,6 +81,9 @@ def study_numbers(case: CaseStudy) -> dict[str, Any]:
         out[f"u_plus_{box}"] = mon.smallest_gain(margin=0.0) if len(mon) else 0.0
         margin = mon.min_margin() if len(mon) else None
         out[f"bounds_held_{box}"] = 1.0 if margin is None or margin >= 0 else 0.0
+        exact = law.blocks[box].blocks["law"].bound_monitor(res, exact=True)
+        out[f"u_plus_{box}_exact"] = exact.smallest_gain(margin=0.0) if len(exact) else 0.0
+        out[f"exact_held_{box}"] = 1.0 if exact.problems() is None else 0.0
         held.append(out[f"bounds_held_{box}"])
         for k, v in chattering(res, key).items():
             out[f"chattering_{box}_{k}"] = v

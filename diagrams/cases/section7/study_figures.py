@@ -44,8 +44,9 @@ def gain_study_numbers(df: Any) -> dict[str, Any]:
     ok = df[df.status == "ok"]
     out: dict[str, Any] = {"points": int(len(df)), "failed": int((df.status != "ok").sum())}
     for ts, part in ok.groupby("T_s"):
-        entry: dict[str, Any] = {"u_plus_pca_median": float(part["study.u_plus_pca"].median()),
-                                 "u_plus_rrs_median": float(part["study.u_plus_rrs"].median())}
+        entry: dict[str, Any] = {f"u_plus_{box}{kind}_median": float(
+            part[f"study.u_plus_{box}{kind}"].median()) for box in ("pca", "rrs")
+            for kind in ("", "_exact") if f"study.u_plus_{box}{kind}" in part}
         for col, _ in GAIN_PANELS:
             x, y, z = _grid(part, col)
             entry[col] = {"u_SMp": x.tolist(), "u_SMb": y.tolist(), "values": z.tolist()}
@@ -77,16 +78,21 @@ def gain_study_figure(df: Any) -> Any:
             fig.colorbar(mesh, ax=ax)
             ax.axvline(entry["u_plus_pca_median"], color="w", ls="--", lw=1.5)
             ax.axhline(entry["u_plus_rrs_median"], color="r", ls="--", lw=1.5)
+            rrs = [entry["u_plus_rrs_median"]]
+            if "u_plus_pca_exact_median" in entry:
+                ax.axvline(entry["u_plus_pca_exact_median"], color="w", ls=":", lw=2.0)
+                ax.axhline(entry["u_plus_rrs_exact_median"], color="r", ls=":", lw=2.0)
+                rrs.append(entry["u_plus_rrs_exact_median"])
             ax.set_xscale("log")
             ax.set_yscale("log")
-            lo = min(min(m["u_SMb"]), entry["u_plus_rrs_median"]) / 1.5
-            hi = max(max(m["u_SMb"]), entry["u_plus_rrs_median"]) * 1.5
+            lo = min(min(m["u_SMb"]), *rrs) / 1.5
+            hi = max(max(m["u_SMb"]), *rrs) * 1.5
             ax.set_ylim(lo, hi)
             ax.set_xlabel("u_SMp (PCA amplitude)")
             ax.set_ylabel("u_SMb (RRS amplitude)")
             ax.set_title(f"{title}\n{key} s", fontsize=9)
-    fig.suptitle("Section 6 gain study: white dashed = PCA u+ bound, red dashed = RRS u+ bound "
-                 "(median over the runs)", fontsize=10)
+    fig.suptitle("Section 6 gain study: white = PCA, red = RRS; dashed = eq (22)/(30) bound, "
+                 "dotted = exact bound (median over the runs)", fontsize=10)
     return fig
 
 
