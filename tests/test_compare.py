@@ -33,7 +33,8 @@ def example(runs, tmp_path_factory):
 def test_example_writes_a_record_per_variant_the_table_and_the_figure(example):
     out, got = example
     data = json.loads((out / "comparison.json").read_text())
-    assert data["case"] == "section7" and set(data["variants"]) == {"fixed", "adaptive", "qp"}
+    assert data["case"] == "section7" and set(data["variants"]) == {
+        "fixed", "adaptive", "adaptive-exact", "qp"}
     for rec in data["variants"].values():
         assert {"tracking_error_after", "max_violation", "joint_speed_after", "chattering",
                 "cost", "claims"} <= rec.keys()
@@ -78,6 +79,32 @@ def test_adaptive_gains_chatter_less_and_track_within_10_percent(example):
     for k in ("max", "rms"):
         e_f, e_a = fixed["tracking_error_after"][k], adaptive["tracking_error_after"][k]
         assert abs(e_a - e_f) <= 0.10 * e_f
+
+
+def test_gains_following_the_exact_bound(example, runs):
+    """adaptive-exact (docs/comparison.md): finishes, never below the exact bound, tracks
+    within 10% of the fixed gains with a lower total variation of q̇_d; the RRS constraints
+    are crossed by more than the fixed gains' (0) — the goal it misses, measured here."""
+    rec = example[1]["records"]
+    fixed, ex = rec["fixed"], rec["adaptive-exact"]
+    assert ex["finished"] is True
+    run = runs["adaptive-exact"]
+    res = run.analysis.results
+    for law in ("pca", "rrs"):
+        assert ex["u_plus"][law]["exact_ticks_below"] == 0
+        lw = run.model.diagram.blocks[law].blocks["law"]
+        assert lw.adaptive.ceiling is None and lw.adaptive.follow == "exact"
+        active = (res[f"{law}.law.phi"] >= 0).any(axis=1)
+        gain, exact = res[f"{law}.law.gain"][:, 0], res[f"{law}.law.exact_bound"][:, 0]
+        assert (gain[active] >= 1.2 * exact[active] - 1e-12).all()  # the 20% margin
+    assert fixed["u_plus"]["rrs"]["exact_ticks_below"] == 20
+    assert ex["chattering"]["qd_d_total_variation"] < fixed["chattering"]["qd_d_total_variation"]
+    for k in ("max", "rms"):
+        e_f, e_x = fixed["tracking_error_after"][k], ex["tracking_error_after"][k]
+        assert abs(e_x - e_f) <= 0.10 * e_f
+    crossed = {k: v for k, v in ex["max_violation"].items() if k.startswith("C-space")}
+    assert max(crossed.values()) > 1e-3 and max(
+        v for k, v in fixed["max_violation"].items() if k.startswith("C-space")) == 0.0
 
 
 def test_violations_against_the_constraint_sets(runs):
@@ -127,7 +154,7 @@ def test_the_panda_case_takes_part_in_the_comparison():
 
     build, analyse = panda.comparison()
     assert analyse is CaseStudy
-    for name in ("adaptive", "qp"):
+    for name in ("adaptive", "adaptive-exact", "qp"):
         model = compare.VARIANTS[name](build())
         law = model.diagram.blocks["rrs"].blocks["law"]
         assert law.n == model.task.n and model.task.chain.n == 7

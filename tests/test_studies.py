@@ -248,6 +248,10 @@ def test_gain_study_example_reduced(tmp_path):
                 row = df[(df.u_SMp == up) & (df.u_SMb == ub)]
                 assert m["values"][i][j] == row[col].item()
     assert entry["u_plus_pca_median"] == df["study.u_plus_pca"].median() > 0
+    # the exact bound drawn beside eq (22)/(30): the medians of its column
+    for box in ("pca", "rrs"):
+        assert entry[f"u_plus_{box}_exact_median"] == df[f"study.u_plus_{box}_exact"].median()
+    assert (df["study.u_plus_pca_exact"] <= df["study.u_plus_pca"] * (1 + 1e-9)).all()
     # the RRS amplitude acts: f_RR varies more with the larger amplitude
     tv = entry["study.chattering_rrs_total_variation_per_s"]["values"]
     assert tv[1][0] > tv[0][0] and tv[1][1] > tv[0][1]
