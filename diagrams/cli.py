@@ -32,11 +32,11 @@
     Linearises the case's diagram at time T of its run (`diagrams.linear.command`) and
     writes the state-space matrices (npz and tables), the poles and a Bode figure.
 
-``smcosim compare --out DIR [--case section7] [--variants fixed,adaptive,qp]``
-    Runs the case three ways (the paper's fixed switching gains, adaptive gains, a QP in place
-    of the PCA and RRS; `diagrams.fig1.compare`) and writes ``comparison.json``,
-    ``comparison.md`` and ``comparison.png`` into DIR. A case takes part when its registry
-    entry has ``comparison() -> (build, analyse)``.
+``smcosim compare --out DIR [--case section7] [--variants fixed,adaptive,adaptive-exact,qp]``
+    Runs the case four ways (the paper's fixed switching gains, adaptive gains following eq
+    (22)/(30) or the exact bound, a QP in place of the PCA and RRS; `diagrams.fig1.compare`)
+    and writes ``comparison.json``, ``comparison.md`` and ``comparison.png`` into DIR. A case
+    takes part when its registry entry has ``comparison() -> (build, analyse)``.
 
 ``smcosim cases``
     Lists the registered cases (built-in, and those packages add through the entry-point
@@ -310,8 +310,8 @@ def _parser() -> argparse.ArgumentParser:
     cmp.add_argument("--out", default="out", help="output folder (default: out)")
     cmp.add_argument("--case", default="section7",
                      help="a registered case (smcosim cases; default: section7)")
-    cmp.add_argument("--variants", default="fixed,adaptive,qp",
-                     help="comma-separated subset of fixed,adaptive,qp")
+    cmp.add_argument("--variants", default="fixed,adaptive,adaptive-exact,qp",
+                     help="comma-separated subset of fixed,adaptive,adaptive-exact,qp")
     cmp.add_argument("--t-max", type=float, default=60.0, help="give up after this, s")
     _add_mode(cmp)
     cmp.add_argument("--debug", action="store_true", help="show tracebacks")
