@@ -134,8 +134,11 @@ def test_bound_warning_points_at_the_callers_run():
     m = build_section7()
     sim = Simulator(m.diagram, progress=False)
     with pytest.warns(BoundWarning, match="rrs.law") as rec:
-        sim.run(1.5)  # the p4f/p5f transversality failure near t = 1.31 s
+        sim.run(3.98)  # the exact bound above the gain at t = 3.96 s
     assert rec[0].filename == __file__
+    assert len(rec) == 1 and "exact bound" in str(rec[0].message)
+    # eq (30)'s transversality failure near t = 1.31 s (p4f, p5f) is quoted, not warned on
+    assert "transversality failed in 1 interval(s): [1.305, 1.315] s" in str(rec[0].message)
 
 
 def test_replace_the_robot_of_a_built_diagram_by_the_fmu():
