@@ -126,8 +126,8 @@ def _without_wall_time(summary: dict) -> dict:
 
 
 def _without_exact(summary: dict) -> dict:
-    """Added since the references (issue 18): the exact bound's entry of each law's u_plus,
-    checked against the logs in test_exact_bound_summary."""
+    """Added since the pre-redesign reference (issue 18): the exact bound's entry of each
+    law's u_plus (in REFERENCE; checked against the logs in test_exact_bound_summary)."""
     out = dict(summary)
     out["u_plus"] = {k: {kk: vv for kk, vv in v.items() if kk != "exact"}
                      for k, v in out["u_plus"].items()}
@@ -138,7 +138,7 @@ def test_summary_equals_the_reference(cli_out):
     """Every number of summary.json against the reference, to the tolerances of
     tests/summary_tolerance.py (tick counts equal, times to the tick, values to 1e-9)."""
     _, s = cli_out
-    assert_same_summary(_without_exact(_without_wall_time(s)), _without_wall_time(json.loads(
+    assert_same_summary(_without_wall_time(s), _without_wall_time(json.loads(
         REFERENCE.read_text())))
 
 

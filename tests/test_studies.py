@@ -173,7 +173,8 @@ def test_studies_compiled_give_the_interpreted_table(tmp_path, target, grid, fix
     the same table as the interpreted runs, every metric to 1e-9, on 1.5 s runs (the PCA and
     RRS constraints are active from 0.45 s). In some perturbed runs three RRS side planes get
     active at once by 1.5 s, more than the two degrees of redundancy: their gradients are
-    dependent, and the compiled bound says so as the numeric one does (no fallback)."""
+    dependent, and the compiled eq (30) says so as the numeric one does (no fallback), while
+    the exact bound is defined in both."""
     from diagrams.sweep import SweepSpec
 
     metrics = ["t_finish", "tracking_error_after.max", "tracking_error_after.rms",
@@ -181,7 +182,8 @@ def test_studies_compiled_give_the_interpreted_table(tmp_path, target, grid, fix
                "study.u_plus_rrs", "study.bounds_held",
                "study.chattering_pca_total_variation_per_s",
                "study.chattering_rrs_total_variation_per_s",
-               "study.chattering_rrs_switching_per_s", "study.compiled"]
+               "study.chattering_rrs_switching_per_s", "study.u_plus_rrs_exact",
+               "study.exact_held_rrs", "study.compiled"]
     tables = {}
     for mode in ("compiled", "interpreted"):
         spec = SweepSpec(f"diagrams.cases.section7.studies:{target}", grid=grid,
@@ -193,8 +195,10 @@ def test_studies_compiled_give_the_interpreted_table(tmp_path, target, grid, fix
         tables[mode] = read_table(tmp_path / mode)
     comp, interp = tables["compiled"], tables["interpreted"]
     assert (interp["study.compiled"] == 0).all() and (comp["study.compiled"] == 1).all()
-    if target == "RobustnessStudy":  # three side planes at once: transversality fails
-        assert comp.warnings.str.contains(r"\(p4f, p5f, p6f\)").any()
+    # three side planes at once (RobustnessStudy): eq (30) is undefined there, the exact bound
+    # is not (its h = 3 closed form, compiled as numeric: u_plus_rrs_exact to 1e-9 below);
+    # the runs warn alike
+    assert list(comp.warnings) == list(interp.warnings)
     _metrics_close(comp.drop(columns="study.compiled"), interp.drop(columns="study.compiled"))
     varied = ["tracking_error_after.max", "study.chattering_rrs_total_variation_per_s"]
     assert tables["compiled"][varied].nunique().min() > 1  # the points differ
