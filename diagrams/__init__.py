@@ -1,31 +1,57 @@
 """Composing blocks: Diagram (wiring and validation), the multirate Simulator, Results;
 `from_ssp` reads an SSP package into a Diagram of FMU blocks (`diagrams.ssp`); the linear
-analysis (`linearize`, `trim`: `diagrams.linear`)."""
+analysis (`linearize`, `trim`: `diagrams.linear`).
 
-from os import PathLike
-from typing import Any
+Every public name is imported on first use (PEP 562), so importing the command line
+`diagrams.cli` costs no NumPy: the ``smcosim`` command catches a Ctrl-C during its start-up
+imports.
+"""
 
-from .diagram import Diagram, FlatDiagram, LeafPort
-from .errors import (
-    AlgebraicLoopError,
-    BaseTickWarning,
-    DiagramError,
-    LogSizeError,
-    MultipleDriversError,
-    NonFiniteValueError,
-    OutputShapeError,
-    PeriodError,
-    ShapeMismatchError,
-    SimulationError,
-    SimulationInterrupted,
-    UnconnectedInputError,
-    UnconnectedInputWarning,
-    UnknownPortError,
-)
-from .plan import Plan
-from .protocol import SimulatorProtocol
-from .results import Results, ResultsFormatError
-from .simulator import Simulator
+from __future__ import annotations
+
+from importlib import import_module
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # what the names are, for type checkers, readers and the architecture test
+    from .diagram import Diagram, FlatDiagram, LeafPort
+    from .errors import (
+        AlgebraicLoopError,
+        BaseTickWarning,
+        DiagramError,
+        LogSizeError,
+        MultipleDriversError,
+        NonFiniteValueError,
+        OutputShapeError,
+        PeriodError,
+        ShapeMismatchError,
+        SimulationError,
+        SimulationInterrupted,
+        UnconnectedInputError,
+        UnconnectedInputWarning,
+        UnknownPortError,
+    )
+    from .linear import linearize, trim
+    from .plan import Plan
+    from .protocol import SimulatorProtocol
+    from .results import Results, ResultsFormatError
+    from .simulator import Simulator
+    from .ssp import from_ssp
+
+# public name -> the submodule that defines it
+_HOME = {
+    **dict.fromkeys(("Diagram", "FlatDiagram", "LeafPort"), "diagram"),
+    **dict.fromkeys((
+        "AlgebraicLoopError", "BaseTickWarning", "DiagramError", "LogSizeError",
+        "MultipleDriversError", "NonFiniteValueError", "OutputShapeError", "PeriodError",
+        "ShapeMismatchError", "SimulationError", "SimulationInterrupted",
+        "UnconnectedInputError", "UnconnectedInputWarning", "UnknownPortError"), "errors"),
+    **dict.fromkeys(("linearize", "trim"), "linear"),
+    "Plan": "plan",
+    "SimulatorProtocol": "protocol",
+    **dict.fromkeys(("Results", "ResultsFormatError"), "results"),
+    "Simulator": "simulator",
+    "from_ssp": "ssp",
+}
 
 __all__ = [
     "AlgebraicLoopError",
@@ -56,19 +82,21 @@ __all__ = [
 ]
 
 
-def from_ssp(path: str | PathLike, **options: Any) -> Diagram:
-    """The system of an SSP package as a Diagram of `fmus.FMUBlock`s:
-    `diagrams.ssp.from_ssp` (imported on first use: it needs the FMU support)."""
-    from .ssp import from_ssp as read
-
-    return read(path, **options)
-
-
 def __getattr__(name: str) -> object:
-    """``diagrams.linearize`` and ``diagrams.trim`` (docs/linear.md), imported on first use
-    (python-control and the solvers are not needed to build and run a diagram)."""
-    if name in ("linearize", "trim"):
-        from . import linear
+    """A public name (imported from its submodule on first use), or a submodule."""
+    home = _HOME.get(name)
+    if home is not None:
+        value = getattr(import_module(f".{home}", __name__), name)
+    else:
+        try:
+            value = import_module(f".{name}", __name__)
+        except ModuleNotFoundError as err:
+            if err.name != f"{__name__}.{name}":
+                raise
+            raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
+    globals()[name] = value
+    return value
 
-        return getattr(linear, name)
-    raise AttributeError(f"module 'diagrams' has no attribute {name!r}")
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_HOME))

@@ -189,8 +189,8 @@ def test_ctrl_c_during_the_start_up_imports_is_one_line_and_exit_130():
         "        if name == 'numpy':\n"
         "            raise KeyboardInterrupt\n"
         "sys.meta_path.insert(0, CtrlC())\n"
-        "import smcosim_cli\n"
-        "sys.exit(smcosim_cli.main(['run', '--out', 'never']))\n")
+        "import diagrams.cli\n"
+        "sys.exit(diagrams.cli.main(['run', '--out', 'never']))\n")
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     done = subprocess.run([sys.executable, "-c", child], cwd=ROOT, env=env,
                           capture_output=True, text=True, timeout=120)
