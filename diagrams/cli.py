@@ -38,6 +38,11 @@
     and writes ``comparison.json``, ``comparison.md`` and ``comparison.png`` into DIR. A case
     takes part when its registry entry has ``comparison() -> (build, analyse)``.
 
+``smcosim bound-audit --out DIR [--case section7|panda] [--ticks N] [--horizon S]``
+    Audits the u+ bounds against the loop (`diagrams.fig1.audit`): at N ticks per switching
+    law where a bound is near or above the gain (and N/3 control ticks), the empirical least
+    amplitude from a snapshot of the run; writes ``bound_audit.json`` and ``bound_audit.png``.
+
 ``smcosim cases``
     Lists the registered cases (built-in, and those packages add through the entry-point
     group ``smcosim.cases``, docs/own_robot.md) and the commands each takes.
@@ -280,6 +285,31 @@ def _add_mode(cmd: Any) -> None:
                           "compiler is there, else interpreted; or force one")
 
 
+def _bound_audit(args: argparse.Namespace) -> int:
+    from .fig1.audit import audit, write_audit
+    from .outfolder import StagedFolder
+
+    if args.ticks < 1:
+        raise _UsageError(f"--ticks: must be >= 1, got {args.ticks}")
+    if not 0 < args.horizon <= 1.0:
+        raise _UsageError(f"--horizon: must be in (0, 1] s, got {args.horizon}")
+    build, _ = _compare_case(args.case)
+    stage = StagedFolder(args.out)
+    try:
+        data = write_audit(audit(build(), args.ticks, args.horizon), stage.path, args.case,
+                           args.horizon)
+    except BaseException:
+        stage.discard()
+        raise
+    out = stage.commit()
+    for law, entry in data["ratios"].items():
+        for key, r in entry.items():
+            text = "no row" if r is None else f"median {r['median']:.3g}, worst {r['worst']:.3g}"
+            sys.stdout.write(f"{law} {key} / empirical: {text}\n")
+    sys.stdout.write(f"wrote bound_audit.json and bound_audit.png to {out}\n")
+    return 0
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="smcosim", description=__doc__.split("\n")[0])
     parser.add_argument("--debug", action="store_true", help="show tracebacks")
@@ -316,6 +346,14 @@ def _parser() -> argparse.ArgumentParser:
     _add_mode(cmp)
     cmp.add_argument("--debug", action="store_true", help="show tracebacks")
     cmp.set_defaults(func=_compare)
+    aud = sub.add_parser("bound-audit", help="the u+ bounds against the loop's least amplitude")
+    aud.add_argument("--out", default="out", help="output folder (default: out)")
+    aud.add_argument("--case", default="section7",
+                     help="a registered case (smcosim cases; default: section7)")
+    aud.add_argument("--ticks", type=int, default=30, help="audited ticks per law (default 30)")
+    aud.add_argument("--horizon", type=float, default=0.03, help="rerun horizon, s (0.03)")
+    aud.add_argument("--debug", action="store_true", help="show tracebacks")
+    aud.set_defaults(func=_bound_audit)
     _add_sweep_parser(sub)
     sub.add_parser("cases", help="list the registered cases").set_defaults(func=_cases)
     sub.add_parser("build-fmu", add_help=False,

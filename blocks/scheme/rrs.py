@@ -214,8 +214,9 @@ class RRSSwitchingLaw(BoundReporting, Block):
         return self._scaled(action, k, gain), phi, bound, trans, gain, exact, feasible
 
     def _scaled(self, action: np.ndarray, k: np.ndarray, gain: np.ndarray) -> np.ndarray:
-        """The action with the applied amplitude (the fixed one's array as computed)."""
-        return action if self.adaptive is None else normalised_action(k, float(gain[0]))
+        """The action with the applied amplitude, recomputed (not the held one: `set_amplitude`
+        may change the amplitude within a sensor hold, e.g. after a snapshot's restart)."""
+        return normalised_action(k, float(gain[0]))
 
     def _symbolic_terms(self, u: list[Any]) -> tuple[Any, ...]:
         """(B^T k, φ, amplitude bound, transversal, exact bound, feasible) in CasADi."""
