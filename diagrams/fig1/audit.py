@@ -6,14 +6,17 @@ For a case's Fig. 1 run with its fixed gains, `audit` picks, per switching law (
 third as many control ticks among the other active ticks. From a snapshot of the run just
 before each (`Simulator.snapshot`), it reruns the closed loop for ``horizon`` seconds with
 that law's amplitude held at a trial value and finds by bisection the least amplitude that
-keeps every constraint active at the audit tick within the chattering band:
+brings every constraint active at the audit tick back within the chattering band and keeps
+it there for the last third of the horizon:
 
-    held(A)  ⇔  max over the horizon of φ_i  <=  max(BAND, φ_i at the audit tick)
+    held(A)  ⇔  max of φ_i over the last third of the horizon  <=  max(BAND, φ_i at the tick)
 
 for each such i (φ of eqs 17/25, the sliding variable the law holds at 0; BAND = 1 mm, or
-the constraint's own unit, the band of the claims). The rows and their ratios go to
-``bound_audit.json`` and a figure of the three against time (docs/constraints.md reports
-them).
+the constraint's own unit, the band of the claims). The first two thirds are left to the
+loop's lag: the RRS acts on φ through the filter of eq (27), the joint servos and the 5 ms
+sensor hold, so φ goes on rising for a few sensor periods whatever the amplitude. The rows
+and their ratios go to ``bound_audit.json`` and a figure of the three against time
+(docs/constraints.md reports them).
 """
 
 from __future__ import annotations
@@ -70,26 +73,29 @@ def pick_ticks(res: Any, law: str, gain: float, ticks: int) -> list[tuple[int, s
 
 
 def _held(sim: Simulator, snap: Any, law: Any, amplitude: float, t_end: float,
-          cols: np.ndarray, limit: np.ndarray) -> bool:
+          cols: np.ndarray, limit: np.ndarray, settle: float) -> bool:
+    """Whether the rerun from ``snap`` with ``amplitude`` has φ_i <= limit_i (i in ``cols``)
+    at every tick after ``settle``."""
     law.set_amplitude(amplitude)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the restarts' own bound warnings
         res = sim.run(t_end, start=snap)
-    phi = res[f"{law.name}.phi"][:, cols]
+    name = f"{law.name}.phi"
+    phi = res[name][res.time(name) >= settle - 1e-12][:, cols]
     return bool((phi.max(axis=0) <= limit).all())
 
 
 def _empirical(sim: Simulator, snap: Any, law: Any, cols: np.ndarray, limit: np.ndarray,
-               t_end: float, top: float, steps: int) -> float | None:
+               t_end: float, settle: float, top: float, steps: int) -> float | None:
     """The least amplitude in [0, top] that holds, by bisection (None if ``top`` does not)."""
-    if not _held(sim, snap, law, top, t_end, cols, limit):
+    if not _held(sim, snap, law, top, t_end, cols, limit, settle):
         return None
-    if _held(sim, snap, law, 1e-12 * top, t_end, cols, limit):
+    if _held(sim, snap, law, 1e-12 * top, t_end, cols, limit, settle):
         return 0.0
     lo, hi = 0.0, top
     for _ in range(steps):
         mid = 0.5 * (lo + hi)
-        if _held(sim, snap, law, mid, t_end, cols, limit):
+        if _held(sim, snap, law, mid, t_end, cols, limit, settle):
             hi = mid
         else:
             lo = mid
@@ -133,7 +139,8 @@ def audit(model: Fig1Model, ticks: int = 30, horizon: float = 0.03, steps: int =
         top = max(4.0 * fixed, 2.0 * (exact or 0.0))
         snap = snaps[min(snaps, key=lambda s, t=t: abs(s - (t - base)))]
         try:
-            emp = _empirical(sim, snap, lw, cols, limit, t + horizon, top, steps)
+            emp = _empirical(sim, snap, lw, cols, limit, t + horizon, t + 2 * horizon / 3, top,
+                             steps)
         finally:
             lw.set_amplitude(fixed)
         rows.append(AuditRow(t, law, [lw.cset.names[j] for j in cols], paper, exact, emp,
