@@ -1,8 +1,11 @@
 """diagrams.linear.linearize against independent computations: the analytic linearisation of
-the README's PD loop (continuous and sampled), finite differences of the interpreted
-simulation, and the refusals (a block without a symbolic form, bad signals and points)."""
+the README's PD loop (continuous and sampled, and from a snapshot of its run), finite
+differences of the interpreted simulation, Section 7 from a snapshot at t = 4 s, and the
+refusals (a block without a symbolic form, bad signals and points)."""
 
 from __future__ import annotations
+
+import warnings
 
 import numpy as np
 import pytest
@@ -12,6 +15,7 @@ from blocks.core import Block, Input, Output
 from blocks.library import ODE
 from diagrams import Diagram, Simulator
 from diagrams.linear import LinearizationError, OperatingPoint, linearize
+from diagrams.linear.snapshots import from_snapshot
 
 K = np.array([[20.0, 5.0]])  # the README's PD gains
 
@@ -253,3 +257,38 @@ def test_an_open_input_reads_its_operating_value():
     with pytest.raises(LinearizationError, match="'pend.u' must be 1 finite values"):
         linearize(d, OperatingPoint(inputs={"pend.u": [np.inf]}), inputs=["pend.u"],
                   outputs=["pend.x"])
+
+
+# Linearising from a snapshot of a run (diagrams.snapshot): the states tick k starts at
+# (bit-equal to the uninterrupted run's), the held outputs of the blocks between firings.
+
+def test_a_snapshot_between_the_sensor_firings_gives_the_held_sample_as_state():
+    d = _pd_loop(True, x0=(0.2, -0.1))
+    sim = Simulator(d, progress=False)
+    res = sim.run(0.003, snapshot_at=[0.0015])
+    snap = sim.snapshots[0]  # after the tick at 1.5 ms: the window starts at 2 ms
+    from_run = linearize(d, snap, inputs=["ref.y"], outputs=["plant.y"])
+    assert list(from_run.state_labels)[2:] == ["sensor/y[0]:held", "sensor/y[1]:held"]
+    k = int(np.searchsorted(res.time("plant.y"), 0.002 - 1e-12))
+    by_hand = OperatingPoint(t=0.002, states={"plant": res["plant.y"][k]},
+                             outputs={"sensor.y": res["sensor.y"][0], "ref.y": [0.0],
+                                      "pd.u": res["pd.u"][k - 1]})
+    np.testing.assert_array_equal(linearize(d, by_hand, inputs=["ref.y"],
+                                            outputs=["plant.y"]).A, from_run.A)
+
+
+def test_section7_snapshot_states_are_those_of_the_tick_after_it():
+    from diagrams.cases.section7.params import build_section7
+
+    loop, ins, outs = build_section7().diagram, ["jc.qd_d"], ["robot.q"]
+    sim = Simulator(loop, progress=False, log=["robot.q", "robot.qd"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = sim.run(4.0, snapshot_at=[3.9995])
+    op = from_snapshot(sim.snapshots[0], loop)
+    i = int(np.searchsorted(res.time("robot.q"), 4.0 - 1e-12))
+    assert op.t == 4.0
+    np.testing.assert_array_equal(np.ravel(op.states["robot"]),
+                                  np.r_[res["robot.q"][i], res["robot.qd"][i]])
+    model = linearize(loop, sim.snapshots[0], ins, outs)
+    assert model.nstates == 48 and abs(np.abs(model.poles()).max() - 1.0031) < 5e-5
