@@ -43,6 +43,10 @@
     law where a bound is near or above the gain (and N/3 control ticks), the empirical least
     amplitude from a snapshot of the run; writes ``bound_audit.json`` and ``bound_audit.png``.
 
+``smcosim animate RESULTS --out FILE.mp4|FILE.gif [--speed S] [--fps F]``
+    The robot's run replayed (`diagrams.fig1.animate_cli`); ``smcosim run --animate`` also
+    writes ``run.mp4`` into the run's folder.
+
 ``smcosim cases``
     Lists the registered cases (built-in, and those packages add through the entry-point
     group ``smcosim.cases``, docs/own_robot.md) and the commands each takes.
@@ -63,6 +67,8 @@ import sys
 import warnings
 from pathlib import Path
 from typing import Any
+
+from .fig1.animate_cli import add_animate_parser, animate_into
 
 __all__ = ["main"]
 
@@ -150,6 +156,8 @@ def _run(args: argparse.Namespace) -> int:
     out = stage.commit()
     sys.stdout.write(report.replace(str(stage.path), str(out)))
     _say_mode("run", out / "summary.json", args.mode)
+    if args.animate:  # after the commit: a failed replay keeps the run's results
+        sys.stdout.write(f"wrote {animate_into(out, args.progress)}\n")
     return 0
 
 
@@ -334,6 +342,8 @@ def _parser() -> argparse.ArgumentParser:
                      default=None, help="progress bar on stderr even when it is not a terminal")
     bar.add_argument("--no-progress", dest="progress", action="store_const", const=False,
                      help="no progress bar")
+    run.add_argument("--animate", action="store_true",
+                     help="also write run.mp4, the robot's run replayed (smcosim animate)")
     run.add_argument("--debug", action="store_true", help="show tracebacks")
     run.set_defaults(func=_run)
     cmp = sub.add_parser("compare", help="fixed gains, adaptive gains and a QP on one case")
@@ -355,6 +365,7 @@ def _parser() -> argparse.ArgumentParser:
     aud.add_argument("--debug", action="store_true", help="show tracebacks")
     aud.set_defaults(func=_bound_audit)
     _add_sweep_parser(sub)
+    add_animate_parser(sub)
     sub.add_parser("cases", help="list the registered cases").set_defaults(func=_cases)
     sub.add_parser("build-fmu", add_help=False,
                    help="build the PUMA-560 plant FMU (--out PATH; --help for options)")

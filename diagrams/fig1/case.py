@@ -197,6 +197,8 @@ def run_case(build: Callable[..., Any], params: Any = None, plant: Any = "native
     res.metadata["mode"] = chosen.mode
     res.metadata["mode_reason"] = chosen.reason
     res.metadata["params"] = model.params.to_dict()
+    res.metadata["params_type"] = _ref(type(model.params))
+    res.metadata["build"] = _ref(build)  # what a replay rebuilds the case with
     res.metadata["plant"] = plant if isinstance(plant, str) else str(plant) \
         if isinstance(plant, os.PathLike) else type(plant).__name__
     case = study(model, res)
@@ -206,6 +208,12 @@ def run_case(build: Callable[..., Any], params: Any = None, plant: Any = "native
         if mode == "auto":  # the same run as the mode it chose
             RUNS.setdefault(key_of(chosen.mode), case)
     return case
+
+
+def _ref(obj: Any) -> str | None:
+    """``"module:qualname"`` of a module-level function or class, else None."""
+    name = f"{getattr(obj, '__module__', '')}:{getattr(obj, '__qualname__', '')}"
+    return None if "<" in name or name.startswith(":") or name.endswith(":") else name
 
 
 def write_outputs(case: CaseStudy, out: Path, plant: str, jobs: int | None = None
