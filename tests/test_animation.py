@@ -182,3 +182,24 @@ def test_the_pages_python_example_runs(saved, tmp_path, monkeypatch):
     exec(compile(code, "docs/seeing.md", "exec"), ns)  # noqa: S102 - the page's example
     assert (tmp_path / "run.mp4").stat().st_size > 0
     assert ns["anim"].frames == int(np.floor(T_SHORT * 30 + 1e-9)) + 1
+
+
+def test_any_robot_the_panda_is_drawn_from_its_urdf_chain(tmp_path):
+    """The Panda (7 joints, a URDF chain): the drawn links and tool point are its own
+    forward kinematics at the frame's time."""
+    from diagrams.cases.panda import build_panda
+
+    case = run_case(build_panda, t_max=0.3, progress=False)
+    anim = Animation(load_run(case.results.save(tmp_path / "panda.npz")), fps=20.0)
+    task = anim.case.model.task
+    qs = ca.SX.sym("q", task.chain.n)
+    origins = ca.Function("origins", [qs], [task.chain.link_origins(qs)])
+    assert task.chain.n == 7 and anim.poses.links.shape[2] == task.chain.n + 3
+    for k in (0, anim.frames - 1):
+        anim.draw_frame(k)
+        q = case.results.at("robot.q", k / 20.0)[: task.n]
+        np.testing.assert_allclose(np.ravel(anim.tool.get_data_3d()),
+                                   np.array(task.functions["kinematics"](q)[0]).ravel(),
+                                   atol=1e-12)
+        np.testing.assert_allclose(np.array(anim.links.get_data_3d())[:, 1:-1],
+                                   np.array(origins(np.r_[q, task.q_held])), atol=1e-12)
