@@ -68,8 +68,6 @@ import warnings
 from pathlib import Path
 from typing import Any
 
-from .fig1.animate_cli import add_animate_parser, animate_into
-
 __all__ = ["main"]
 
 
@@ -157,6 +155,8 @@ def _run(args: argparse.Namespace) -> int:
     sys.stdout.write(report.replace(str(stage.path), str(out)))
     _say_mode("run", out / "summary.json", args.mode)
     if args.animate:  # after the commit: a failed replay keeps the run's results
+        from .fig1.animate_cli import animate_into
+
         sys.stdout.write(f"wrote {animate_into(out, args.progress)}\n")
     return 0
 
@@ -365,6 +365,8 @@ def _parser() -> argparse.ArgumentParser:
     aud.add_argument("--debug", action="store_true", help="show tracebacks")
     aud.set_defaults(func=_bound_audit)
     _add_sweep_parser(sub)
+    from .fig1.animate_cli import add_animate_parser
+
     add_animate_parser(sub)
     sub.add_parser("cases", help="list the registered cases").set_defaults(func=_cases)
     sub.add_parser("build-fmu", add_help=False,
