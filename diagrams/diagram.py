@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 from blocks.core import Block, Input, Output, as_period
 
+from .drawing import DrawingMethods
 from .errors import (
     DiagramError,
     MultipleDriversError,
@@ -84,8 +85,8 @@ class FlatDiagram:
         return f"{names[0]} (-> {leaf})" if names else str(leaf)
 
 
-class Diagram:
-    """A set of named blocks and the connections between their ports.
+class Diagram(DrawingMethods):
+    """A set of named blocks and the connections between their ports (`diagrams.drawing`).
 
     Parameters
     ----------

@@ -53,7 +53,32 @@ class MultipleDriversError(DiagramError):
 
 
 class AlgebraicLoopError(DiagramError):
-    """A cycle of direct-feedthrough ports; the message gives the whole port path."""
+    """A cycle of direct-feedthrough ports; the message gives the whole port path.
+
+    Attributes
+    ----------
+    loop : tuple of (str, str)
+        The loop's connections in dataflow order, ``("block.port" output, "block.port"
+        input)`` with leaf names; ``Diagram.draw(path, highlight=err)`` draws them in red.
+    blocks : dict
+        The loop's blocks by full name.
+    diagram : str
+        Name of the diagram.
+    """
+
+    def __init__(self, message: str, loop: tuple[tuple[str, str], ...] = (),
+                 blocks: dict[str, Any] | None = None, diagram: str = "") -> None:
+        super().__init__(message)
+        self.loop = tuple(loop)
+        self.blocks = dict(blocks or {})
+        self.diagram = diagram
+
+    @property
+    def dot(self) -> str:
+        """The loop alone as Graphviz DOT text (`diagrams.drawing.loop_dot`)."""
+        from .drawing import loop_dot
+
+        return loop_dot(self)
 
 
 class LogSizeError(DiagramError, MemoryError):

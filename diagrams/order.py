@@ -39,16 +39,18 @@ def evaluation_order(
         for d in sorted(deps[b]):
             if state.get(d) == 1:
                 cyc = stack_path[stack_path.index(d):] + [d]
-                hops = []
+                hops, loop = [], []
                 for reader, src_blk in zip(cyc[:-1], cyc[1:], strict=True):
                     s, dd = deps[reader][src_blk]
                     hops.insert(0, f"{names.output_name(s)} -> {names.input_name(dd)}")
+                    loop.insert(0, (str(s), str(dd)))
                 raise AlgebraicLoopError(
                     f"{name}: algebraic loop through direct-feedthrough ports: "
                     + ", ".join(hops)
                     + ". Break it with a block whose output depends only on its state "
-                    "(unit delay, integrator, plant)."
-                )
+                    "(unit delay, integrator, plant).",
+                    loop=tuple(loop), blocks={k: blocks[k] for k in sorted(set(cyc))},
+                    diagram=name)
             if state.get(d) is None:
                 visit(d)
         stack_path.pop()
