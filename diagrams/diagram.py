@@ -78,6 +78,11 @@ class FlatDiagram:
         names = [a for a, lp in self.aliases.items() if str(lp) == leaf]
         return f"{min(names, key=len)} (= {leaf})" if names else leaf
 
+    def output_units(self) -> dict[str, str]:
+        """``"block.port"`` -> unit of every leaf output that declares one."""
+        return {f"{b}.{p.name}": p.unit for b, blk in self.blocks.items() for p in blk.outputs
+                if p.unit}
+
     def input_name(self, leaf: LeafPort) -> str:
         """``"ctrl.err.u1"``, or ``"ctrl.r (-> ctrl.err.u1)"`` when reached through an
         exposed input."""

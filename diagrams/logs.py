@@ -265,6 +265,7 @@ def run_metadata(plan: Plan, k: int, wall: float, reason: str, k0: int = 0,
         "wall_s": wall,
         "blocks": plan.block_metadata(),
         "versions": package_versions(),
+        "units": plan.flat.output_units(),
     }
     if k0:
         meta["start_tick"] = k0

@@ -179,24 +179,42 @@ class Results:
         res.summary = head["summary"]
         return res
 
-    # -- plotting ---------------------------------------------------------------------------
-    def plot(self, *names: str, ax: Any = None, **kwargs: Any) -> Any:
-        """Plot signals against time on ``ax`` (a new figure if None); returns the axes."""
-        import matplotlib.pyplot as plt
+    # -- browsing (diagrams.results_view, diagrams.results_plot) ----------------------------
+    @property
+    def units(self) -> dict[str, str]:
+        """Unit of each logged signal that has one (from its port), by leaf name."""
+        return dict(self.metadata.get("units") or {})
 
-        if ax is None:
-            _, ax = plt.subplots()
-        for name in names:
-            y = self[name].reshape(len(self[name]), -1)
-            for j in range(y.shape[1]):
-                label = name if y.shape[1] == 1 else f"{name}[{j}]"
-                ax.plot(self.time(name), y[:, j], label=label, **kwargs)
-        ax.set_xlabel("t [s]")
-        ax.legend()
-        return ax
+    @property
+    def limits(self) -> dict[str, dict[str, Any]]:
+        """Limits known for signals (``{name: {"lower": x, "upper": y}}``, a limit a number,
+        one per component, or a signal's name), drawn by `plot`: ``metadata["limits"]``."""
+        return dict(self.metadata.get("limits") or {})
+
+    def to_dataframe(self, names: list[str] | None = None) -> Any:
+        """Signals of one rate as a pandas DataFrame, one row per sample, units in
+        ``df.attrs["units"]`` (`diagrams.results_view.to_dataframe`)."""
+        from .results_view import to_dataframe
+
+        return to_dataframe(self, names)
+
+    def plot(self, *names: str, ax: Any = None, limits: dict[str, Any] | None = None,
+             **kwargs: Any) -> Any:
+        """A Figure with one axis per signal and its limits (on ``ax``: all on it, returns
+        ``ax``); `diagrams.results_plot.plot`."""
+        from .results_plot import plot
+
+        return plot(self, *names, ax=ax, limits=limits, **kwargs)
 
     def __repr__(self) -> str:
-        return f"<Results {len(self._signals)} signals, t_end={self.metadata.get('t_final')}>"
+        from .results_view import table_text
+
+        return table_text(self)
+
+    def _repr_html_(self) -> str:
+        from .results_view import table_html
+
+        return table_html(self)
 
 
 def write_archive(path: str | Path, head: str, arrays: dict[str, np.ndarray]) -> Path:

@@ -201,3 +201,17 @@ def test_without_graphviz_to_dot_works_and_draw_says_what_to_install(monkeypatch
     assert not (tmp_path / "x.svg").exists()
     bundle = d._repr_mimebundle_()
     assert set(bundle) == {"text/plain"} and "digraph" in bundle["text/plain"]
+
+
+def test_smcosim_draw(tmp_path, section7, capsys):
+    from diagrams.cli import main
+
+    assert main(["draw", "--out", str(tmp_path / "s7.dot")]) == 0
+    assert (tmp_path / "s7.dot").read_text(encoding="utf-8") == section7.to_dot()
+    assert main(["draw", "--depth", "0", "--out", str(tmp_path / "s7.dot")]) == 0
+    assert (tmp_path / "s7.dot").read_text(encoding="utf-8") == section7.to_dot(depth=0)
+    assert main(["draw", "--out", str(tmp_path / "s7.gif")]) == 2
+    assert ".svg, .png, .pdf or .dot" in capsys.readouterr().err
+    if shutil.which("dot"):
+        assert main(["draw", "--case", "panda", "--out", str(tmp_path / "p.svg")]) == 0
+        assert "tau [7] N m" in (tmp_path / "p.svg").read_text()  # the Panda's 7 joints

@@ -105,11 +105,14 @@ def test_save_load_round_trip(tmp_path, res2):
 
 
 def test_plot_draws_each_component(res2):
-    ax = res2.plot("plant.y", "ctrl.u")
-    lines = ax.get_lines()
-    assert [ln.get_label() for ln in lines] == ["plant.y[0]", "plant.y[1]", "ctrl.u"]
-    assert np.array_equal(lines[1].get_ydata(), res2["plant.y"][:, 1])
-    assert np.array_equal(lines[2].get_xdata(), res2.time("ctrl.u"))
+    fig = res2.plot("plant.y", "ctrl.u")  # one axis per signal
+    top, bottom = fig.axes
+    assert [ln.get_label() for ln in top.get_lines()] == ["plant.y[0]", "plant.y[1]"]
+    assert np.array_equal(top.get_lines()[1].get_ydata(), res2["plant.y"][:, 1])
+    assert np.array_equal(bottom.get_lines()[0].get_xdata(), res2.time("ctrl.u"))
     import matplotlib.pyplot as plt
 
+    _, ax = plt.subplots()
+    assert res2.plot("plant.y", "ctrl.u", ax=ax) is ax  # all on one given axis
+    assert [ln.get_label() for ln in ax.get_lines()] == ["plant.y[0]", "plant.y[1]", "ctrl.u"]
     plt.close(ax.figure)
