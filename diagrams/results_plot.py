@@ -56,11 +56,11 @@ def _draw_limits(ax: Axes, res: Results, name: str, spec: dict[str, Any], n: int
         if spec.get(key) is None:
             continue
         t, vals = _limit_values(res, name, spec[key], n)
-        same = np.allclose(vals, vals.flat[0])
-        for j in range(1 if same else n):
-            colour = "C3" if same else colours[j]
-            label = f"{key} limit" if j == 0 and same else (
-                f"{key} limit [{j}]" if not same else None)
+        of = f" ({spec[key]})" if isinstance(spec[key], str) else ""
+        one = n == 1 or (t is None and np.allclose(vals, vals.flat[0]))
+        for j in range(1 if one else n):
+            colour = "C3" if one else colours[j]
+            label = f"{key} limit{of}" if one else f"{key} limit [{j}]{of}"
             if t is None:
                 ax.axhline(float(vals[j]), color=colour, ls="--", lw=0.8, label=label)
             else:

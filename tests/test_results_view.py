@@ -88,7 +88,7 @@ def test_plot_one_axis_per_signal_with_limits(res):
     assert lines["upper limit [1]"].get_ydata()[0] == 2.0
     assert lines["upper limit [0]"].get_color() == lines["cart.x[0]"].get_color()
     assert [ln.get_label() for ln in ax_v.get_lines()][-1] == "lower limit"
-    moving = {ln.get_label(): ln for ln in ax_h.get_lines()}["upper limit [0]"]
+    moving = {ln.get_label(): ln for ln in ax_h.get_lines()}["upper limit [0] (cart.x)"]
     assert np.array_equal(moving.get_ydata(), res["cart.x"][:, 0])  # a signal as the bound
     with pytest.raises(ValueError, match="one finite number or 2"):
         res.plot("cart.x", limits={"cart.x": {"upper": [1.0, 2.0, 3.0]}})

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 import scipy.signal
+from seeing import drawn_from
 
 PAGE = Path(__file__).resolve().parents[1] / "docs" / "tutorial.md"
 
@@ -33,7 +34,17 @@ def tutorial(tmp_path_factory):
         os.chdir(cwd)
         plt.close("all")
     assert (out / "tutorial_servo.png").stat().st_size > 10_000
+    ns["drawn"] = out / "tutorial_diagram.svg"
     return ns
+
+
+def test_the_page_shows_the_drawing_of_its_diagram(tutorial):
+    """docs/figures/tutorial_diagram.svg is the drawing of the diagram the page builds now
+    (each SVG says the SHA-256 of the DOT text it was drawn from)."""
+    digest = drawn_from(tutorial["d"].to_dot())
+    assert drawn_from(tutorial["drawn"]) == digest
+    assert drawn_from(PAGE.parent / "figures" / "tutorial_diagram.svg") == digest, (
+        "docs/figures/tutorial_diagram.svg is stale: copy the tutorial's new drawing there")
 
 
 def _quoted(label: str) -> list[float]:
