@@ -53,7 +53,7 @@ def _show(args: argparse.Namespace) -> int:
     except (FileNotFoundError, ResultsFormatError) as exc:
         raise SeeUsageError(str(exc)) from None
     try:
-        names = [res._leaf(n) and n for n in args.signals] or None
+        names = [res.leaf(n) and n for n in args.signals] or None
     except KeyError as exc:
         raise SeeUsageError(str(exc.args[0])) from None
     if args.out is not None:

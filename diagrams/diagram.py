@@ -102,9 +102,9 @@ class Diagram(DrawingMethods):
     def __init__(self, name: str = "diagram") -> None:
         self.name = name
         self.blocks: dict[str, Block | Diagram] = {}
-        self._connections: list[tuple[str, str]] = []
-        self._in_exports: dict[str, list[str]] = {}
-        self._out_exports: dict[str, str] = {}
+        self.connections: list[tuple[str, str]] = []
+        self.input_exports: dict[str, list[str]] = {}
+        self.output_exports: dict[str, str] = {}
         #: Refuse unconnected inputs that would hold their start values (docs/fmu.md).
         self.strict_wiring = False
 
@@ -159,10 +159,10 @@ class Diagram(DrawingMethods):
         for kind in ("input", "output"):
             for port in (old.inputs if kind == "input" else old.outputs):
                 self.blocks[name] = old
-                want = self._shape(f"{name}.{port.name}", kind)
+                want = self.shape_of(f"{name}.{port.name}", kind)
                 self.blocks[name] = block
                 try:
-                    got = self._shape(f"{name}.{port.name}", kind)
+                    got = self.shape_of(f"{name}.{port.name}", kind)
                 except UnknownPortError:
                     self.blocks[name] = old
                     raise ShapeMismatchError(
@@ -175,7 +175,7 @@ class Diagram(DrawingMethods):
                         f"{self.name}: cannot replace {name!r}: {kind} {port.name!r} has shape "
                         f"{got}, the old block's has {want}"
                     )
-        for src, dst in self._connections:  # the new ports' units, as connect checks them
+        for src, dst in self.connections:  # the new ports' units, as connect checks them
             if name in (src.partition(".")[0], dst.partition(".")[0]):
                 try:
                     check_connection(self.name, src, self._unit(src, "output"), dst,
@@ -192,9 +192,9 @@ class Diagram(DrawingMethods):
         declared units (`diagrams.units`: a `UnitMismatchError` names both ports and units)."""
         if not dsts:
             raise DiagramError(f"{self.name}: connect({src!r}) needs at least one destination")
-        src_shape = self._shape(src, "output")
+        src_shape = self.shape_of(src, "output")
         for dst in dsts:
-            dst_shape = self._shape(dst, "input")
+            dst_shape = self.shape_of(dst, "input")
             if src_shape != dst_shape:
                 raise ShapeMismatchError(
                     f"{self.name}: cannot connect output {src!r} of shape {src_shape} to input "
@@ -202,19 +202,19 @@ class Diagram(DrawingMethods):
                 )
             check_connection(self.name, src, self._unit(src, "output"), dst,
                              self._unit(dst, "input"))
-            self._connections.append((src, dst))
+            self.connections.append((src, dst))
 
     def expose_input(self, name: str, *targets: str) -> None:
         """Give the diagram an input ``name`` that feeds the inner inputs ``targets``."""
-        shapes = {self._shape(t, "input") for t in targets}
+        shapes = {self.shape_of(t, "input") for t in targets}
         if len(shapes) != 1:
             raise ShapeMismatchError(f"{self.name}: exposed input {name!r} feeds shapes {shapes}")
-        self._in_exports[name] = list(targets)
+        self.input_exports[name] = list(targets)
 
     def expose_output(self, name: str, source: str) -> None:
         """Give the diagram an output ``name`` taken from the inner output ``source``."""
-        self._shape(source, "output")
-        self._out_exports[name] = source
+        self.shape_of(source, "output")
+        self.output_exports[name] = source
 
     def _contains(self, other: Diagram) -> bool:
         """True if ``other`` is a sub-diagram of this one, at any depth."""
@@ -225,24 +225,25 @@ class Diagram(DrawingMethods):
     @property
     def inputs(self) -> tuple[Input, ...]:
         """Exposed inputs as port declarations."""
-        return tuple(Input(self._shape(t[0], "input"), unit=self._unit(t[0], "input"), name=n)
-                     for n, t in self._in_exports.items())
+        return tuple(Input(self.shape_of(t[0], "input"), unit=self._unit(t[0], "input"), name=n)
+                     for n, t in self.input_exports.items())
 
     @property
     def outputs(self) -> tuple[Output, ...]:
         """Exposed outputs as port declarations."""
-        return tuple(Output(self._shape(s, "output"), unit=self._unit(s, "output"), name=n)
-                     for n, s in self._out_exports.items())
+        return tuple(Output(self.shape_of(s, "output"), unit=self._unit(s, "output"), name=n)
+                     for n, s in self.output_exports.items())
 
     def exposed_leaves(self, name: str, kind: str) -> list[tuple[Block, str]]:
         """The leaf blocks and their ports behind exposed ``kind`` ("input" or "output")
         ``name``, through sub-diagrams (e.g. to read their declared units)."""
-        leaves = ([lp for t in self._in_exports[name] for lp in self._resolve_in(t, "")]
-                  if kind == "input" else [self._resolve_out(self._out_exports[name], "")])
-        blocks = self._leaves("")
+        leaves = ([lp for t in self.input_exports[name] for lp in self.resolve_input(t, "")]
+                  if kind == "input" else [self.resolve_output(self.output_exports[name], "")])
+        blocks = self.leaves("")
         return [(blocks[lp.block], lp.port) for lp in leaves]
 
-    def _split(self, path: str) -> tuple[str, str]:
+    def split_path(self, path: str) -> tuple[str, str]:
+        """``"block.port"`` -> ``("block", "port")``; `UnknownPortError` if no such block."""
         blk, sep, port = path.partition(".")
         if not sep or not port:
             raise UnknownPortError(f"{self.name}: {path!r} is not of the form 'block.port'")
@@ -252,7 +253,8 @@ class Diagram(DrawingMethods):
             )
         return blk, port
 
-    def _shape(self, path: str, kind: str) -> tuple[int, ...]:
+    def shape_of(self, path: str, kind: str) -> tuple[int, ...]:
+        """Shape of the ``kind`` ("input"/"output") port ``path`` (a sub-diagram's too)."""
         blk, spec = self._spec(path, kind)
         return blk.port_shape(spec)
 
@@ -262,10 +264,10 @@ class Diagram(DrawingMethods):
 
     def _spec(self, path: str, kind: str) -> tuple[Block, Input | Output]:
         """The leaf block and port declaration that ``path`` names (through exposures)."""
-        blk_name, port = self._split(path)
+        blk_name, port = self.split_path(path)
         blk = self.blocks[blk_name]
         if isinstance(blk, Diagram):
-            exports = blk._in_exports if kind == "input" else blk._out_exports
+            exports = blk.input_exports if kind == "input" else blk.output_exports
             if port in exports:
                 inner = exports[port]
                 return blk._spec(inner[0] if kind == "input" else inner, kind)
@@ -286,22 +288,23 @@ class Diagram(DrawingMethods):
         ("input" or "output") port ``path``: "block.port" or a name this diagram exposes."""
         targets = [path]
         if "." not in path:
-            exports = self._in_exports if kind == "input" else self._out_exports
+            exports = self.input_exports if kind == "input" else self.output_exports
             if path not in exports:
                 raise UnknownPortError(f"{self.name}: exposes no {kind} {path!r}; it exposes "
                                        f"{sorted(exports)}")
             targets = list(exports[path]) if kind == "input" else [exports[path]]
         leaves = [lp for t in targets for lp in (
-            self._resolve_in(t, "") if kind == "input" else [self._resolve_out(t, "")])]
-        return leaves, self._shape(targets[0], kind), self._unit(targets[0], kind)
+            self.resolve_input(t, "") if kind == "input" else [self.resolve_output(t, "")])]
+        return leaves, self.shape_of(targets[0], kind), self._unit(targets[0], kind)
 
     # -- flattening and validation ----------------------------------------------------------
-    def _leaves(self, prefix: str) -> dict[str, Block]:
+    def leaves(self, prefix: str) -> dict[str, Block]:
+        """Leaf blocks below, by full name (``prefix`` + dotted path)."""
         out: dict[str, Block] = {}
         for key, blk in self.blocks.items():
             full = prefix + key
             if isinstance(blk, Diagram):
-                out.update(blk._leaves(full + "."))
+                out.update(blk.leaves(full + "."))
             else:
                 out[full] = blk
         return out
@@ -313,35 +316,37 @@ class Diagram(DrawingMethods):
             if not isinstance(blk, Diagram):
                 continue
             full = prefix + key
-            for name, src in blk._out_exports.items():
-                aliases[f"{full}.{name}"] = blk._resolve_out(src, full + ".")
-            for name, targets in blk._in_exports.items():
+            for name, src in blk.output_exports.items():
+                aliases[f"{full}.{name}"] = blk.resolve_output(src, full + ".")
+            for name, targets in blk.input_exports.items():
                 for t in targets:
-                    for lp in blk._resolve_in(t, full + "."):
+                    for lp in blk.resolve_input(t, full + "."):
                         inputs.setdefault(lp, []).append(f"{full}.{name}")
             blk._exposed(full + ".", aliases, inputs)
 
-    def _resolve_out(self, path: str, prefix: str) -> LeafPort:
-        blk_name, port = self._split(path)
+    def resolve_output(self, path: str, prefix: str) -> LeafPort:
+        """The leaf output that output ``path`` is."""
+        blk_name, port = self.split_path(path)
         blk = self.blocks[blk_name]
         if isinstance(blk, Diagram):
-            inner = blk._out_exports.get(port, port)
-            return blk._resolve_out(inner, prefix + blk_name + ".")
+            inner = blk.output_exports.get(port, port)
+            return blk.resolve_output(inner, prefix + blk_name + ".")
         return LeafPort(prefix + blk_name, port)
 
-    def _resolve_in(self, path: str, prefix: str) -> list[LeafPort]:
-        blk_name, port = self._split(path)
+    def resolve_input(self, path: str, prefix: str) -> list[LeafPort]:
+        """The leaf inputs that input ``path`` feeds."""
+        blk_name, port = self.split_path(path)
         blk = self.blocks[blk_name]
         if isinstance(blk, Diagram):
-            targets = blk._in_exports.get(port, [port])
-            return [lp for t in targets for lp in blk._resolve_in(t, prefix + blk_name + ".")]
+            targets = blk.input_exports.get(port, [port])
+            return [lp for t in targets for lp in blk.resolve_input(t, prefix + blk_name + ".")]
         return [LeafPort(prefix + blk_name, port)]
 
     def _edges(self, prefix: str) -> list[tuple[LeafPort, LeafPort]]:
         edges = []
-        for src, dst in self._connections:
-            s = self._resolve_out(src, prefix)
-            for d in self._resolve_in(dst, prefix):
+        for src, dst in self.connections:
+            s = self.resolve_output(src, prefix)
+            for d in self.resolve_input(dst, prefix):
                 edges.append((s, d))
         for key, blk in self.blocks.items():
             if isinstance(blk, Diagram):
@@ -357,7 +362,7 @@ class Diagram(DrawingMethods):
         UnconnectedInputError, MultipleDriversError, AlgebraicLoopError, PeriodError
             Each with a message naming the ports or blocks concerned.
         """
-        blocks = self._leaves("")
+        blocks = self.leaves("")
         seen: dict[int, str] = {}
         for full, blk in blocks.items():
             if id(blk) in seen:

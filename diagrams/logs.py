@@ -265,7 +265,8 @@ def run_metadata(plan: Plan, k: int, wall: float, reason: str, k0: int = 0,
         "wall_s": wall,
         "blocks": plan.block_metadata(),
         "versions": package_versions(),
-        "units": plan.flat.output_units(),
+        "units": {f"{b}.{p.name}": p.unit for b, blk in plan.flat.blocks.items()
+                  for p in blk.outputs if p.unit},
     }
     if k0:
         meta["start_tick"] = k0

@@ -94,7 +94,9 @@ class Results:
         "pca.add.y"}``); every method accepts either."""
         return dict(self._aliases)
 
-    def _leaf(self, name: str) -> str:
+    def leaf(self, name: str) -> str:
+        """The leaf name of signal ``name`` (a leaf or an exposed name); KeyError naming the
+        logged signals."""
         if name in self._signals:
             return name
         if name in self._aliases:
@@ -106,11 +108,11 @@ class Results:
         return name in self._signals or name in self._aliases
 
     def __getitem__(self, name: str) -> np.ndarray:
-        return self._signals[self._leaf(name)]
+        return self._signals[self.leaf(name)]
 
     def time(self, name: str) -> np.ndarray:
         """Sample times (s) of signal ``name``."""
-        leaf = self._leaf(name)
+        leaf = self.leaf(name)
         n, stride = len(self._signals[leaf]), self._strides[leaf]
         first = -(-int(self.metadata.get("start_tick", 0)) // stride)
         ticks = (first + np.arange(n, dtype=np.int64)) * stride
@@ -118,7 +120,7 @@ class Results:
 
     def stride(self, name: str) -> int:
         """Base ticks between two samples of ``name``."""
-        return self._strides[self._leaf(name)]
+        return self._strides[self.leaf(name)]
 
     def at(self, name: str, t: float) -> np.ndarray:
         """The held value of ``name`` at time ``t`` (last sample at or before t); a ``t`` that

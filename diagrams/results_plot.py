@@ -17,7 +17,8 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from .results import Results
+#: A `diagrams.results.Results` (not imported: results imports this module).
+Results = Any
 
 __all__ = ["plot"]
 
@@ -97,7 +98,7 @@ def plot(res: Results, *names: str, ax: Axes | None = None,
     if not names:
         raise ValueError(f"plot(): name at least one signal; logged: {res.names}")
     for name in names:
-        res._leaf(name)  # KeyError naming the logged signals
+        res.leaf(name)  # KeyError naming the logged signals
     known = res.limits if limits is None else limits
     if ax is not None:
         axes = [ax] * len(names)
@@ -112,11 +113,11 @@ def plot(res: Results, *names: str, ax: Axes | None = None,
             label = name if y.shape[1] == 1 else f"{name}[{j}]"
             (line,) = a.plot(res.time(name), y[:, j], label=label, **kwargs)
             colours.append(line.get_color())
-        spec = known.get(name) or known.get(res._leaf(name))
+        spec = known.get(name) or known.get(res.leaf(name))
         if spec:
             _draw_limits(a, res, name, spec, y.shape[1], colours)
         if fig is not None:
-            unit = res.units.get(res._leaf(name), "")
+            unit = res.units.get(res.leaf(name), "")
             a.set_ylabel(f"{name} [{unit}]" if unit else name)
             a.grid(True, lw=0.4, alpha=0.5)
             if y.shape[1] > 1 or spec:

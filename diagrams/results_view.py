@@ -17,7 +17,8 @@ import numpy as np
 if TYPE_CHECKING:
     import pandas as pd
 
-    from .results import Results
+#: A `diagrams.results.Results` (not imported: results imports this module).
+Results = Any
 
 __all__ = ["rate_groups", "rate_text", "signal_rows", "table_html", "table_text",
            "to_dataframe"]
@@ -48,7 +49,7 @@ def signal_rows(res: Results, names: list[str] | None = None) -> list[dict[str, 
         by_leaf.setdefault(leaf, []).append(alias)
     rows = []
     for name in names if names is not None else res.names:
-        leaf = res._leaf(name)
+        leaf = res.leaf(name)
         v, t = res[leaf], res.time(leaf)
         rows.append({
             "signal": leaf, "also": ", ".join(by_leaf.get(leaf, [])),
@@ -131,7 +132,7 @@ def to_dataframe(res: Results, names: list[str] | None = None) -> pd.DataFrame:
         names = [names]
     if not names:
         raise ValueError("to_dataframe(): no signal named")
-    leaves = [res._leaf(n) for n in names]
+    leaves = [res.leaf(n) for n in names]
     periods = {n: _period(res, leaf) for n, leaf in zip(names, leaves, strict=True)}
     if len(set(periods.values())) > 1:
         raise ValueError("to_dataframe(): one row per sample needs signals of one rate; got "

@@ -191,7 +191,7 @@ def test_subdiagram_ports_and_errors():
     d = build_reference("subdiagram")
     sub = d.blocks["ctrl"]
     assert [p.name for p in sub.inputs] == ["xs", "r"]
-    assert [sub._shape("kx.u", "input")] == [(2,)] and sub.outputs[0].name == "u"
+    assert [sub.shape_of("kx.u", "input")] == [(2,)] and sub.outputs[0].name == "u"
     with pytest.raises(UnknownPortError, match="exposes no input 'zz'"):
         d.connect("ref.y", "ctrl.zz")
     with pytest.raises(ShapeMismatchError, match="'ref.y'.*'ctrl.xs'"):

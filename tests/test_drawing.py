@@ -112,7 +112,7 @@ def test_depth_collapses_sub_diagrams_to_their_exposed_ports(section7):
     assert {"pca", "rrs", "saa"} <= set(got["blocks"])
     assert not any(n.startswith("pca.") for n in got["blocks"])
     assert got["ports"]["saa"] == Counter(
-        ["i_pd_dot", "i_qd_d"] + [f"o_{n}" for n in section7.blocks["saa"]._out_exports])
+        ["i_pd_dot", "i_qd_d"] + [f"o_{n}" for n in section7.blocks["saa"].output_exports])
     assert got["edges"][("saa.lam_dot", "lam.lam_dot")] == 1
     assert max(got["edges"].values()) == 1
     with pytest.raises(ValueError, match="depth"):

@@ -78,7 +78,7 @@ def test_nested_exposure_has_a_name_per_level():
 
 def test_unconnected_exposed_input_is_named_as_wired():
     d = build_reference("subdiagram")
-    d._connections = [c for c in d._connections if c[1] != "ctrl.r"]
+    d.connections = [c for c in d.connections if c[1] != "ctrl.r"]
     with pytest.raises(UnconnectedInputError) as info:
         Simulator(d)
     assert "ctrl.r (-> ctrl.kr.u)" in str(info.value)

@@ -39,14 +39,14 @@ def test_connect_refuses_a_unit_mismatch_naming_both_ports_and_units(src, dst):
         d.connect("a.y", "b.u")
     msg = str(err.value)
     assert "'a.y'" in msg and "'b.u'" in msg and f"[{src}]" in msg and f"[{dst}]" in msg
-    assert d._connections == []  # nothing wired
+    assert d.connections == []  # nothing wired
 
 
 @pytest.mark.parametrize(("src", "dst"), ACCEPTED)
 def test_connect_accepts_the_same_unit_undeclared_or_dimensionless(src, dst):
     d = _pair(src, dst)
     d.connect("a.y", "b.u")
-    assert d._connections == [("a.y", "b.u")]
+    assert d.connections == [("a.y", "b.u")]
     assert same_unit(dst, src)  # symmetric
 
 
@@ -80,7 +80,7 @@ def test_units_reach_through_sub_diagrams_and_exposed_ports():
 
 def _declared_pairs(diagram: Diagram) -> int:
     """Connections (at any depth) whose two ports both declare a unit."""
-    n = sum(1 for s, t in diagram._connections
+    n = sum(1 for s, t in diagram.connections
             if diagram._unit(s, "output") and diagram._unit(t, "input"))
     return n + sum(_declared_pairs(b) for b in diagram.blocks.values() if isinstance(b, Diagram))
 

@@ -16,20 +16,17 @@ drawing in the docs can be checked against the code that it shows (docs/seeing.m
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from .graphviz import FORMATS, GraphvizNotFoundError, render
 from .labels import HOT, colours, fmu_text, header, leaf_ports, quote, rate, rate_name, table
-from .walk import dot_lines
-
-if TYPE_CHECKING:
-    from ..diagram import Diagram
+from .walk import DiagramLike, dot_lines
 
 __all__ = ["FORMATS", "DrawingMethods", "GraphvizNotFoundError", "draw", "loop_dot", "render",
            "to_dot"]
 
 
-def to_dot(diagram: Diagram, depth: int | None = None, highlight: Any = None,
+def to_dot(diagram: DiagramLike, depth: int | None = None, highlight: Any = None,
            legend: bool = True) -> str:
     """The diagram as Graphviz DOT text.
 
@@ -78,7 +75,7 @@ def loop_dot(err: Any) -> str:
 
 
 
-def draw(diagram: Diagram, path: str | Path, *, depth: int | None = None,
+def draw(diagram: DiagramLike, path: str | Path, *, depth: int | None = None,
          highlight: Any = None, fmt: str | None = None, dpi: float | None = None) -> Path:
     """Write the drawing of `to_dot` to ``path`` (SVG, PNG or PDF, by ``fmt`` or the suffix).
 

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import TYPE_CHECKING, Any
+from typing import Any
+
+from blocks.core import Block
 
 from .labels import (
     HOT,
@@ -21,8 +23,8 @@ from .labels import (
     table,
 )
 
-if TYPE_CHECKING:
-    from ..diagram import Diagram
+#: A `diagrams.Diagram` (not imported: the diagram module imports this package).
+DiagramLike = Any
 
 @dataclass
 class _Drawing:
@@ -40,61 +42,57 @@ class _Drawing:
         self.edges.setdefault((*src, *dst), set()).add(leaf)
 
 
-def _port_of(d: Diagram, path: str, kind: str) -> Port:
+def _port_of(d: DiagramLike, path: str, kind: str) -> Port:
     """Name, shape and unit of an exposed port ``path`` (an inner "block.port") of ``d``."""
-    shape = d._shape(path, kind)
-    leaf = d._resolve_out(path, "") if kind == "output" else d._resolve_in(path, "")[0]
-    blk = d._leaves("")[leaf.block]
+    shape = d.shape_of(path, kind)
+    leaf = d.resolve_output(path, "") if kind == "output" else d.resolve_input(path, "")[0]
+    blk = d.leaves("")[leaf.block]
     spec = blk.output_port(leaf.port) if kind == "output" else blk.input_port(leaf.port)
     return Port(path, shape, spec.unit, bool(getattr(spec, "feedthrough", False)))
 
 
-def _exposed(d: Diagram) -> tuple[list[Port], list[Port]]:
-    ins = [Port(n, p.shape, p.unit) for n, t in d._in_exports.items()
+def _exposed(d: DiagramLike) -> tuple[list[Port], list[Port]]:
+    ins = [Port(n, p.shape, p.unit) for n, t in d.input_exports.items()
            for p in (_port_of(d, t[0], "input"),)]
-    outs = [Port(n, p.shape, p.unit, p.feedthrough) for n, s in d._out_exports.items()
+    outs = [Port(n, p.shape, p.unit, p.feedthrough) for n, s in d.output_exports.items()
             for p in (_port_of(d, s, "output"),)]
     return ins, outs
 
 
-def _vout(d: Diagram, path: str, prefix: str, depth: int | None) -> tuple[tuple[str, str], str]:
+def _vout(d: DiagramLike, path: str, prefix: str, depth: int | None) -> tuple[tuple[str, str], str]:
     """The drawn endpoint of output ``path`` (node id, port) and the leaf output it is."""
-    name, port = d._split(path)
+    name, port = d.split_path(path)
     blk = d.blocks[name]
-    leaf = str(d._resolve_out(path, prefix))
+    leaf = str(d.resolve_output(path, prefix))
     if _expanded(blk, depth):
-        inner = blk._out_exports.get(port, port)
+        inner = blk.output_exports.get(port, port)
         return _vout(blk, inner, prefix + name + ".", _less(depth))[0], leaf
     return (prefix + name, port), leaf
 
 
-def _vin(d: Diagram, path: str, prefix: str, depth: int | None
+def _vin(d: DiagramLike, path: str, prefix: str, depth: int | None
          ) -> list[tuple[tuple[str, str], str]]:
     """The drawn endpoints of input ``path``, each with the leaf input it reaches."""
-    name, port = d._split(path)
+    name, port = d.split_path(path)
     blk = d.blocks[name]
     if _expanded(blk, depth):
-        return [hit for t in blk._in_exports.get(port, [port])
+        return [hit for t in blk.input_exports.get(port, [port])
                 for hit in _vin(blk, t, prefix + name + ".", _less(depth))]
-    return [((prefix + name, port), str(lp)) for lp in d._resolve_in(path, prefix)]
+    return [((prefix + name, port), str(lp)) for lp in d.resolve_input(path, prefix)]
 
 
 def _expanded(blk: Any, depth: int | None) -> bool:
-    from ..diagram import Diagram
-
-    return isinstance(blk, Diagram) and (depth is None or depth > 0)
+    return not isinstance(blk, Block) and (depth is None or depth > 0)
 
 
 def _less(depth: int | None) -> int | None:
     return None if depth is None else depth - 1
 
 
-def _walk(d: Diagram, prefix: str, depth: int | None, out: _Drawing, indent: str) -> None:
-    from ..diagram import Diagram
-
+def _walk(d: DiagramLike, prefix: str, depth: int | None, out: _Drawing, indent: str) -> None:
     for key, blk in d.blocks.items():
         full = prefix + key
-        if isinstance(blk, Diagram) and _expanded(blk, depth):
+        if _expanded(blk, depth):
             ins, outs = _exposed(blk)
             label = f"<B>{esc(key)}</B> (sub-diagram {esc(blk.name)})"
             for word, ports in (("in", ins), ("out", outs)):
@@ -107,9 +105,9 @@ def _walk(d: Diagram, prefix: str, depth: int | None, out: _Drawing, indent: str
             _walk(blk, full + ".", _less(depth), out, indent + "  ")
             out.lines.append(f"{indent}}}")
             continue
-        if isinstance(blk, Diagram):
+        if not isinstance(blk, Block):
             ins, outs = _exposed(blk)
-            leaves = blk._leaves(full + ".")
+            leaves = blk.leaves(full + ".")
             hot = any(b in out.hot_leaves for b in leaves)
             lines = [f"sub-diagram {blk.name} ({len(leaves)} blocks, collapsed)"]
             fill, fmu = SUBDIAGRAM, ""
@@ -123,7 +121,7 @@ def _walk(d: Diagram, prefix: str, depth: int | None, out: _Drawing, indent: str
             fill, hot = out.colours[group], full in out.hot_leaves
         label = table(key, lines, ins, outs, fill, hot, bool(fmu))
         out.lines.append(f'{indent}{quote(full)} [class="block", label={label}];')
-    for src, dst in d._connections:
+    for src, dst in d.connections:
         vs, ls = _vout(d, src, prefix, depth)
         for vd, ld in _vin(d, dst, prefix, depth):
             out.edge(vs, vd, (ls, ld))
@@ -140,16 +138,16 @@ def _loop_edges(highlight: Any) -> set[tuple[str, str]]:
     return edges
 
 
-def dot_lines(diagram: Diagram, depth: int | None, highlight: Any, legend: bool) -> list[str]:
+def dot_lines(diagram: DiagramLike, depth: int | None, highlight: Any, legend: bool) -> list[str]:
     """The statements of `diagrams.drawing.to_dot` (all but the closing brace)."""
     hot_edges = _loop_edges(highlight)
     hot_leaves = {p.rpartition(".")[0] for e in hot_edges for p in e}
-    out = _Drawing(colours(diagram._leaves("").values()), hot_leaves, hot_edges)
+    out = _Drawing(colours(diagram.leaves("").values()), hot_leaves, hot_edges)
     body: list[str] = []
     out.lines = body
     _walk(diagram, "", depth, out, "  ")
     lines = header(f"diagram {diagram.name}") + body
-    for kind, ports in (("input", diagram._in_exports), ("output", diagram._out_exports)):
+    for kind, ports in (("input", diagram.input_exports), ("output", diagram.output_exports)):
         for name, inner in ports.items():
             node = f"{kind}:{name}"
             lines.append(f'  {quote(node)} [class="exposed", shape=cds, style=filled, '
