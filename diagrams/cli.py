@@ -129,17 +129,6 @@ class _UsageError(ValueError):
     """A bad combination of options."""
 
 
-def _case_diagram(name: str) -> Any:
-    """The `Diagram` of the case ``name`` (``smcosim draw --case``)."""
-    if name == "panda":
-        from .cases.panda import build_panda
-
-        return build_panda().diagram
-    from .cases.section7 import build_section7
-
-    return build_section7().diagram
-
-
 def _run(args: argparse.Namespace) -> int:
     from . import errors
     from .outfolder import StagedFolder
@@ -382,7 +371,7 @@ def _parser() -> argparse.ArgumentParser:
     sub.add_parser("cases", help="list the registered cases").set_defaults(func=_cases)
     from .cli_see import add_parsers
 
-    add_parsers(sub, _case_diagram, ("section7", "panda"), _UsageError)
+    add_parsers(sub, _UsageError)
     sub.add_parser("build-fmu", add_help=False,
                    help="build the PUMA-560 plant FMU (--out PATH; --help for options)")
     sub.add_parser("export-fmu", add_help=False,

@@ -1,14 +1,14 @@
 """``smcosim draw`` and ``smcosim show``: seeing a diagram and a run from the command line.
 
-``smcosim draw [--case section7|panda] [--depth N] --out FILE``
-    Draws the case's diagram (`diagrams.drawing`): ``FILE.svg``, ``.png`` or ``.pdf`` through
+``smcosim draw [--case NAME] [--depth N] --out FILE``
+    Draws the diagram of a registered case (`diagrams.registry`; default ``section7``) with
+    `diagrams.drawing`: ``FILE.svg``, ``.png`` or ``.pdf`` through
     Graphviz's ``dot``; ``FILE.dot`` writes the DOT text (no Graphviz needed).
 ``smcosim show RESULTS [SIGNAL ...] [--out FILE.png]``
     Lists every signal of a results file (shape, rate, unit, samples), or the named ones;
     ``--out`` plots the named signals, one axis each, with their limits (`Results.plot`).
 
-The cases are looked up by `diagrams.cli` (which alone may import them) and handed to
-`add_parsers`.
+The case's diagram is built by its registry entry's ``build`` (the registry imports it).
 """
 
 from __future__ import annotations
@@ -26,7 +26,18 @@ class SeeUsageError(ValueError):
     """Bad input of ``draw`` or ``show`` (exit status 2)."""
 
 
-def _draw(args: argparse.Namespace, case_diagram: Callable[[str], Any]) -> int:
+def _case_diagram(name: str) -> Any:
+    """The `Diagram` the case ``name`` builds (its registry entry's ``build``)."""
+    from .registry import UnknownCaseError, case
+
+    try:
+        build = case(name).load("build")
+    except UnknownCaseError as exc:
+        raise SeeUsageError(f"--case: {exc}") from None
+    return build().diagram
+
+
+def _draw(args: argparse.Namespace) -> int:
     out = Path(args.out)
     fmt = out.suffix.lstrip(".").lower()
     if fmt not in ("dot", "svg", "png", "pdf"):
@@ -35,7 +46,7 @@ def _draw(args: argparse.Namespace, case_diagram: Callable[[str], Any]) -> int:
         raise SeeUsageError(f"--depth {args.depth}: must be >= 0")
     if not out.parent.is_dir():
         raise SeeUsageError(f"--out {args.out!r}: no folder {str(out.parent)!r}")
-    diagram = case_diagram(args.case)
+    diagram = _case_diagram(args.case)
     if fmt == "dot":
         out.write_text(diagram.to_dot(depth=args.depth), encoding="utf-8")
     else:
@@ -69,13 +80,9 @@ def _show(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_parsers(sub: Any, case_diagram: Callable[[str], Any], cases: tuple[str, ...],
-                usage_error: type[Exception]) -> None:
-    """Add ``draw`` and ``show`` to the ``smcosim`` sub-parsers ``sub``.
-
-    ``case_diagram(name)`` builds the `Diagram` of the case ``name`` (one of ``cases``); a
-    `SeeUsageError` is re-raised as ``usage_error`` (the command line's exit status 2).
-    """
+def add_parsers(sub: Any, usage_error: type[Exception]) -> None:
+    """Add ``draw`` and ``show`` to the ``smcosim`` sub-parsers ``sub``; a `SeeUsageError`
+    is re-raised as ``usage_error`` (the command line's exit status 2)."""
     def guarded(call: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace],
                                                                           int]:
         def run(args: argparse.Namespace) -> int:
@@ -86,14 +93,15 @@ def add_parsers(sub: Any, case_diagram: Callable[[str], Any], cases: tuple[str, 
         return run
 
     draw = sub.add_parser("draw", help="draw a case's block diagram (SVG, PNG, PDF or DOT)")
-    draw.add_argument("--case", choices=cases, default=cases[0],
-                      help=f"the case whose diagram to draw (default: {cases[0]})")
+    draw.add_argument("--case", default="section7",
+                      help="a registered case (smcosim cases) whose diagram to draw "
+                           "(default: section7)")
     draw.add_argument("--depth", type=int, default=None,
                       help="levels of sub-diagrams drawn as clusters (default: all; 0: none)")
     draw.add_argument("--out", required=True, help="FILE.svg, FILE.png, FILE.pdf or FILE.dot")
     draw.add_argument("--dpi", type=float, default=None, help="resolution of a PNG")
     draw.add_argument("--debug", action="store_true", help="show tracebacks")
-    draw.set_defaults(func=guarded(lambda a: _draw(a, case_diagram)))
+    draw.set_defaults(func=guarded(_draw))
     show = sub.add_parser("show", help="list (and plot) the signals of a results file")
     show.add_argument("results", help="a results file (results.npz of smcosim run)")
     show.add_argument("signals", nargs="*", metavar="SIGNAL", help="signals to list and plot")

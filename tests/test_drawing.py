@@ -215,3 +215,5 @@ def test_smcosim_draw(tmp_path, section7, capsys):
     if shutil.which("dot"):
         assert main(["draw", "--case", "panda", "--out", str(tmp_path / "p.svg")]) == 0
         assert "tau [7] N m" in (tmp_path / "p.svg").read_text()  # the Panda's 7 joints
+    assert main(["draw", "--case", "nope", "--out", str(tmp_path / "n.dot")]) == 2
+    assert "nope" in capsys.readouterr().err and not (tmp_path / "n.dot").exists()
