@@ -68,6 +68,8 @@ import warnings
 from pathlib import Path
 from typing import Any
 
+from .animate_args import add_animate_parser
+
 __all__ = ["main"]
 
 
@@ -318,6 +320,12 @@ def _bound_audit(args: argparse.Namespace) -> int:
     return 0
 
 
+def _animate(args: argparse.Namespace) -> int:
+    from .fig1.animate_cli import animate_command  # NumPy loads here, inside the guard
+
+    return animate_command(args)
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="smcosim", description=__doc__.split("\n")[0])
     parser.add_argument("--debug", action="store_true", help="show tracebacks")
@@ -365,9 +373,7 @@ def _parser() -> argparse.ArgumentParser:
     aud.add_argument("--debug", action="store_true", help="show tracebacks")
     aud.set_defaults(func=_bound_audit)
     _add_sweep_parser(sub)
-    from .fig1.animate_cli import add_animate_parser
-
-    add_animate_parser(sub)
+    add_animate_parser(sub).set_defaults(func=_animate)
     sub.add_parser("cases", help="list the registered cases").set_defaults(func=_cases)
     from .cli_see import add_parsers
 

@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-__all__ = ["add_animate_parser", "animate_into", "write_animation"]
+__all__ = ["animate_command", "animate_into", "write_animation"]
 
 
 def write_animation(results: str | Path, out: str | Path, *, fps: float = 30.0,
@@ -43,7 +43,8 @@ def animate_into(folder: Path, progress: bool | None = None) -> Path:
     return write_animation(folder / "results.npz", folder / "run.mp4", progress=progress)[0]
 
 
-def _animate(args: argparse.Namespace) -> int:
+def animate_command(args: argparse.Namespace) -> int:
+    """``smcosim animate`` with the options of `diagrams.animate_args`."""
     build = None
     if args.case is not None:
         from diagrams.registry import case
@@ -53,19 +54,3 @@ def _animate(args: argparse.Namespace) -> int:
                                    build=build, progress=args.progress)
     sys.stdout.write(f"wrote {path} ({frames} frames at {args.fps:g} fps)\n")
     return 0
-
-
-def add_animate_parser(sub: Any) -> None:
-    """Add ``smcosim animate`` to the command's sub-parsers."""
-    an = sub.add_parser("animate", help="replay a run's results.npz as an MP4 or GIF")
-    an.add_argument("results", help="a results.npz written by smcosim run")
-    an.add_argument("--out", required=True, help="FILE.mp4 or FILE.gif")
-    an.add_argument("--fps", type=float, default=30.0, help="frames per second (default 30)")
-    an.add_argument("--speed", type=float, default=1.0,
-                    help="simulated seconds per second of video (default 1)")
-    an.add_argument("--case", default=None,
-                    help="the case that wrote RESULTS, when its metadata does not say")
-    an.add_argument("--no-progress", dest="progress", action="store_const", const=False,
-                    default=None, help="no progress bar")
-    an.add_argument("--debug", action="store_true", help="show tracebacks")
-    an.set_defaults(func=_animate)
