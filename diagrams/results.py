@@ -285,27 +285,37 @@ def jsonable(o: Any) -> Any:
     raise TypeError(f"not JSON-able: {type(o).__name__}")
 
 
-def _parse_head(path: Path, text: str) -> dict[str, Any]:
-    """The header's JSON, with its format and version checked."""
+def read_archive_head(path: Path, text: str, error: type[ValueError], fmt: str, version: int,
+                      not_this: str, fields: tuple[tuple[str, type], ...]) -> dict[str, Any]:
+    """The JSON header of a `read_archive` file, checked: its ``format`` is ``fmt`` (else
+    ``not_this`` says what the file is not), its ``version`` is ``version``, each of
+    ``fields`` (name, type) is there with its type, and ``base`` is [numerator, denominator]
+    > 0. Every defect is an ``error`` naming the file."""
     try:
         head = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise ResultsFormatError(f"{path}: the header is not JSON ({exc})") from None
-    if not isinstance(head, dict) or head.get("format") != FORMAT:
-        raise ResultsFormatError(f"{path}: the header does not say format {FORMAT!r}: not a "
-                                 "results file, or one written before format versions")
-    if head.get("version") != FORMAT_VERSION:
-        raise ResultsFormatError(f"{path}: format version {head.get('version')!r}; this "
-                                 f"smcosim reads version {FORMAT_VERSION}")
-    for key, kind in (("signals", dict), ("strides", dict), ("base", list),
-                      ("aliases", dict), ("metadata", dict), ("summary", dict)):
+        raise error(f"{path}: the header is not JSON ({exc})") from None
+    if not isinstance(head, dict) or head.get("format") != fmt:
+        raise error(f"{path}: the header does not say format {fmt!r}: {not_this}")
+    if head.get("version") != version:
+        raise error(f"{path}: format version {head.get('version')!r}; this smcosim reads "
+                    f"version {version}")
+    for key, kind in fields:
         if not isinstance(head.get(key), kind):
-            raise ResultsFormatError(f"{path}: header field {key!r} missing or not a "
-                                     f"{kind.__name__}")
+            raise error(f"{path}: header field {key!r} missing or not a {kind.__name__}")
     b = head["base"]
     if not (len(b) == 2 and all(type(v) is int and v > 0 for v in b)):
-        raise ResultsFormatError(f"{path}: base tick {b!r} is not [numerator, denominator] > 0")
+        raise error(f"{path}: base tick {b!r} is not [numerator, denominator] > 0")
     return head
+
+
+def _parse_head(path: Path, text: str) -> dict[str, Any]:
+    """The header's JSON, with its format, version and fields checked."""
+    return read_archive_head(
+        path, text, ResultsFormatError, FORMAT, FORMAT_VERSION,
+        "not a results file, or one written before format versions",
+        (("signals", dict), ("strides", dict), ("base", list), ("aliases", dict),
+         ("metadata", dict), ("summary", dict)))
 
 
 def _check_schema(path: Path, head: dict[str, Any], signals: dict[str, np.ndarray],

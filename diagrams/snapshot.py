@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from .results import read_archive, write_archive
+from .results import read_archive, read_archive_head, write_archive
 
 __all__ = ["FORMAT", "FORMAT_VERSION", "Snapshot", "SnapshotError", "SnapshotFormatError",
            "check_saveable", "decode", "encode"]
@@ -207,26 +207,12 @@ class Snapshot:
 
 def _checked_head(path: Path, text: str, arrays: dict[str, np.ndarray]) -> dict[str, Any]:
     """The header's JSON, with its format, version, fields and array references checked."""
-    try:
-        head = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise SnapshotFormatError(f"{path}: the header is not JSON ({exc})") from None
-    if not isinstance(head, dict) or head.get("format") != FORMAT:
-        raise SnapshotFormatError(f"{path}: the header does not say format {FORMAT!r}: not a "
-                                  "snapshot file")
-    if head.get("version") != FORMAT_VERSION:
-        raise SnapshotFormatError(f"{path}: format version {head.get('version')!r}; this "
-                                  f"smcosim reads version {FORMAT_VERSION}")
-    for key, kind in (("diagram", str), ("fingerprint", str), ("mode", str), ("tick", int),
-                      ("base", list), ("state", dict)):
-        if not isinstance(head.get(key), kind):
-            raise SnapshotFormatError(f"{path}: header field {key!r} missing or not a "
-                                      f"{kind.__name__}")
+    head = read_archive_head(
+        path, text, SnapshotFormatError, FORMAT, FORMAT_VERSION, "not a snapshot file",
+        (("diagram", str), ("fingerprint", str), ("mode", str), ("tick", int), ("base", list),
+         ("state", dict)))
     if head["mode"] not in ("interpreted", "compiled") or head["tick"] < 1:
         raise SnapshotFormatError(f"{path}: mode {head['mode']!r}, tick {head['tick']!r}")
-    b = head["base"]
-    if not (len(b) == 2 and all(type(v) is int and v > 0 for v in b)):
-        raise SnapshotFormatError(f"{path}: base tick {b!r} is not [numerator, denominator] > 0")
     try:
         named = set(_array_keys(head["state"]))
     except SnapshotFormatError as exc:
