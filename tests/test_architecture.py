@@ -94,7 +94,7 @@ def test_generic_rooms_do_not_import_what_they_must_not(room):
 
 def test_nothing_outside_the_cases_imports_a_case():
     bad = [(mod, imp) for mod, imps in project_modules().items()
-           if not _within(mod, "diagrams.cases") and mod != "diagrams.cli"
+           if not _within(mod, "diagrams.cases") and not _within(mod, "diagrams.cli")
            for imp in imps if _within(imp, "diagrams.cases")]
     assert bad == []
 

@@ -44,7 +44,7 @@ def animate_into(folder: Path, progress: bool | None = None) -> Path:
 
 
 def animate_command(args: argparse.Namespace) -> int:
-    """``smcosim animate`` with the options of `diagrams.animate_args`."""
+    """``smcosim animate`` with the options of `diagrams.cli.animate`."""
     build = None
     if args.case is not None:
         from diagrams.registry import case

@@ -202,7 +202,7 @@ def test_ctrl_c_during_the_start_up_imports_is_one_line_and_exit_130():
 def test_ctrl_c_during_a_commands_own_imports_is_one_line_and_exit_130(monkeypatch, capsys):
     def interrupted(name):
         raise KeyboardInterrupt
-    monkeypatch.setattr(sys.modules["diagrams.cli"], "_runner", interrupted)
+    monkeypatch.setattr(sys.modules["diagrams.cli.run"], "case_runner", interrupted)
     assert main(["run", "--out", "never"]) == 130
     assert one_line(capsys.readouterr().err) == ("smcosim run: interrupted while starting; "
                                                  "nothing was written")

@@ -15,25 +15,22 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["add_parsers"]
+from .exit_status import UsageError
 
-
-class SeeUsageError(ValueError):
-    """Bad input of ``draw`` or ``show`` (exit status 2)."""
+__all__ = ["add_see_parsers"]
 
 
 def _case_diagram(name: str) -> Any:
     """The `Diagram` the case ``name`` builds (its registry entry's ``build``)."""
-    from .registry import UnknownCaseError, case
+    from ..registry import UnknownCaseError, case
 
     try:
         build = case(name).load("build")
     except UnknownCaseError as exc:
-        raise SeeUsageError(f"--case: {exc}") from None
+        raise UsageError(f"--case: {exc}") from None
     return build().diagram
 
 
@@ -41,11 +38,11 @@ def _draw(args: argparse.Namespace) -> int:
     out = Path(args.out)
     fmt = out.suffix.lstrip(".").lower()
     if fmt not in ("dot", "svg", "png", "pdf"):
-        raise SeeUsageError(f"--out {args.out!r}: the suffix must be .svg, .png, .pdf or .dot")
+        raise UsageError(f"--out {args.out!r}: the suffix must be .svg, .png, .pdf or .dot")
     if args.depth is not None and args.depth < 0:
-        raise SeeUsageError(f"--depth {args.depth}: must be >= 0")
+        raise UsageError(f"--depth {args.depth}: must be >= 0")
     if not out.parent.is_dir():
-        raise SeeUsageError(f"--out {args.out!r}: no folder {str(out.parent)!r}")
+        raise UsageError(f"--out {args.out!r}: no folder {str(out.parent)!r}")
     diagram = _case_diagram(args.case)
     if fmt == "dot":
         out.write_text(diagram.to_dot(depth=args.depth), encoding="utf-8")
@@ -57,22 +54,22 @@ def _draw(args: argparse.Namespace) -> int:
 
 
 def _show(args: argparse.Namespace) -> int:
-    from .results import Results, ResultsFormatError
+    from ..results import Results, ResultsFormatError
 
     try:
         res = Results.load(args.results)
     except (FileNotFoundError, ResultsFormatError) as exc:
-        raise SeeUsageError(str(exc)) from None
+        raise UsageError(str(exc)) from None
     try:
         names = [res.leaf(n) and n for n in args.signals] or None
     except KeyError as exc:
-        raise SeeUsageError(str(exc.args[0])) from None
+        raise UsageError(str(exc.args[0])) from None
     if args.out is not None:
         if not names:
-            raise SeeUsageError("--out plots the signals named: give at least one SIGNAL")
+            raise UsageError("--out plots the signals named: give at least one SIGNAL")
         fig = res.plot(*names)
         fig.savefig(args.out, dpi=args.dpi)
-    from .results_view import table_text
+    from ..results_view import table_text
 
     sys.stdout.write(table_text(res, names) + "\n")
     if args.out is not None:
@@ -80,18 +77,8 @@ def _show(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_parsers(sub: Any, usage_error: type[Exception]) -> None:
-    """Add ``draw`` and ``show`` to the ``smcosim`` sub-parsers ``sub``; a `SeeUsageError`
-    is re-raised as ``usage_error`` (the command line's exit status 2)."""
-    def guarded(call: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace],
-                                                                          int]:
-        def run(args: argparse.Namespace) -> int:
-            try:
-                return call(args)
-            except SeeUsageError as exc:
-                raise usage_error(str(exc)) from None
-        return run
-
+def add_see_parsers(sub: Any) -> None:
+    """Add ``draw`` and ``show`` to the ``smcosim`` sub-parsers ``sub``."""
     draw = sub.add_parser("draw", help="draw a case's block diagram (SVG, PNG, PDF or DOT)")
     draw.add_argument("--case", default="section7",
                       help="a registered case (smcosim cases) whose diagram to draw "
@@ -101,11 +88,11 @@ def add_parsers(sub: Any, usage_error: type[Exception]) -> None:
     draw.add_argument("--out", required=True, help="FILE.svg, FILE.png, FILE.pdf or FILE.dot")
     draw.add_argument("--dpi", type=float, default=None, help="resolution of a PNG")
     draw.add_argument("--debug", action="store_true", help="show tracebacks")
-    draw.set_defaults(func=guarded(_draw))
+    draw.set_defaults(func=_draw)
     show = sub.add_parser("show", help="list (and plot) the signals of a results file")
     show.add_argument("results", help="a results file (results.npz of smcosim run)")
     show.add_argument("signals", nargs="*", metavar="SIGNAL", help="signals to list and plot")
     show.add_argument("--out", default=None, help="plot the signals into this image file")
     show.add_argument("--dpi", type=float, default=120.0, help="resolution of the plot")
     show.add_argument("--debug", action="store_true", help="show tracebacks")
-    show.set_defaults(func=guarded(_show))
+    show.set_defaults(func=_show)

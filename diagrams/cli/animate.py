@@ -1,11 +1,12 @@
-"""The options of ``smcosim animate`` (no NumPy: the command line builds its parser before
-the heavy imports; the command itself is `diagrams.fig1.animate_cli.animate_command`)."""
+"""``smcosim animate``: its options (no NumPy: the command line builds its parser before the
+heavy imports) and the command, which hands over to `diagrams.fig1.animate_cli`."""
 
 from __future__ import annotations
 
+import argparse
 from typing import Any
 
-__all__ = ["add_animate_parser"]
+__all__ = ["add_animate_parser", "animate_command"]
 
 
 def add_animate_parser(sub: Any) -> Any:
@@ -21,4 +22,12 @@ def add_animate_parser(sub: Any) -> Any:
     an.add_argument("--no-progress", dest="progress", action="store_const", const=False,
                     default=None, help="no progress bar")
     an.add_argument("--debug", action="store_true", help="show tracebacks")
+    an.set_defaults(func=animate_command)
     return an
+
+
+def animate_command(args: argparse.Namespace) -> int:
+    """``smcosim animate``: the exit status of `diagrams.fig1.animate_cli.animate_command`."""
+    from ..fig1.animate_cli import animate_command as replay  # NumPy loads here, guarded
+
+    return replay(args)

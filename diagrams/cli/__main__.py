@@ -1,0 +1,5 @@
+"""``python -m diagrams.cli``: the ``smcosim`` command."""
+
+from . import main
+
+raise SystemExit(main())
