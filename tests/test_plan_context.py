@@ -3,6 +3,7 @@ one protocol both simulators implement (docs/simulator.md, docs/architecture.md)
 
 from __future__ import annotations
 
+import inspect
 from fractions import Fraction
 from pathlib import Path
 
@@ -65,11 +66,21 @@ def test_both_simulators_implement_the_protocol():
     from diagrams.compiled import CompiledSimulator
 
     d = _ramp()
+    wanted = inspect.signature(SimulatorProtocol.run).parameters
+    assert {"start", "snapshot_at"} <= set(wanted) and hasattr(SimulatorProtocol, "snapshot")
     for sim in (Simulator(d), CompiledSimulator(d)):
         assert isinstance(sim, SimulatorProtocol)
-        assert sim.results is None
-        res = sim.run(0.2)
+        assert sim.results is None and sim.snapshots == []
+        have = inspect.signature(sim.run).parameters
+        for name, p in wanted.items():  # every parameter of the protocol, of the same kind
+            if name != "self":
+                assert have[name].kind == p.kind, (type(sim).__name__, name)
+        res = sim.run(0.2, snapshot_at=[0.1])
         assert sim.results is res and sim.plan.fingerprint == Plan(d).fingerprint
+        assert [s.tick for s in sim.snapshots] == [11]
+        rest = sim.run(0.3, start=sim.snapshots[0])  # continued from the snapshot at 0.1 s
+        assert np.array_equal(rest["x.y"][:10], res["x.y"][11:])
+        assert sim.snapshot().tick == 31
     assert not isinstance(object(), SimulatorProtocol)
 
 

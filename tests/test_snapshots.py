@@ -264,3 +264,106 @@ def test_an_fmu_that_cannot_save_its_state_is_named(tmp_path):
                                             "save its state.*canSerializeFMUstate"):
         Simulator(d).run(0.1, snapshot_at=[0.05])  # refused before the run starts
     assert not lag.running
+
+
+# ----------------------------------------------------------------------------- compiled mode
+def compiled_reference() -> Diagram:
+    """The reference loop of bench/core.py (traceable: the compiled mode's own test loop)."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "bench" / "core.py"
+    spec = importlib.util.spec_from_file_location("bench_core", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod.reference_diagram(0)
+
+
+def compiled_split(d, t_end, t_split, **kw):
+    """(whole, first, second) in the compiled mode, as `split_run`."""
+    from diagrams.compiled import CompiledSimulator
+
+    sim = CompiledSimulator(d, **kw)
+    whole = sim.run(t_end)
+    first = sim.run(t_split)
+    snap = sim.snapshot()
+    second = sim.run(t_end, start=snap)
+    return whole, first, second, snap
+
+
+@pytest.mark.parametrize("t_split", [0.0, 0.0035, 0.7, 0.7035, 1.2345, 1.9995])
+def test_the_compiled_reference_loop_split_at_any_tick_equals_the_whole_run(t_split):
+    whole, first, second, snap = compiled_split(compiled_reference(), 2.0, t_split,
+                                                chunk_ticks=200)
+    assert snap.mode == "compiled" and snap.tick == round(t_split / 0.0005) + 1
+    assert_split_equals_whole(whole, first, second)
+
+
+def test_compiled_snapshot_at_inside_a_chunk_equals_the_snapshot_after_a_run():
+    from diagrams.compiled import CompiledSimulator
+
+    sim = CompiledSimulator(compiled_reference(), chunk_ticks=200)
+    sim.run(2.0, snapshot_at=[0.0035, 1.2345])
+    other = CompiledSimulator(compiled_reference(), chunk_ticks=200)
+    for snap, t in zip(sim.snapshots, (0.0035, 1.2345), strict=True):
+        other.run(t)
+        assert np.array_equal(snap.arrays["S"], other.snapshot().arrays["S"])
+
+
+def test_a_compiled_snapshot_is_refused_by_the_interpreted_mode_and_vice_versa(tmp_path):
+    from diagrams.compiled import CompiledSimulator
+
+    d = compiled_reference()
+    sim = CompiledSimulator(d)
+    sim.run(0.5)
+    path = sim.snapshot().save(tmp_path / "c.npz")
+    with pytest.raises(SnapshotError, match="a snapshot of the compiled mode cannot start an? "
+                                            "interpreted run"):
+        Simulator(d).run(1.0, start=Snapshot.load(path))
+    isim = Simulator(d)
+    isim.run(0.5)
+    with pytest.raises(SnapshotError, match="snapshot of the interpreted mode cannot start a "
+                                            "compiled run"):
+        sim.run(1.0, start=isim.snapshot())
+
+
+def test_a_tunable_parameter_changed_between_compiled_snapshot_and_restart():
+    from diagrams.compiled import CompiledSimulator
+
+    d = _ramp(2.0)
+    sim = CompiledSimulator(d, tunable=["g.k"])
+    first = sim.run(0.5)
+    snap = sim.snapshot()
+    d.blocks["g"].k = 3.0
+    second = sim.run(1.0, start=snap)
+    x = np.concatenate([first["x.y"], second["x.y"]])[:, 0]
+    slope = np.diff(x) / 0.01
+    assert np.allclose(slope[:51], 2.0, rtol=0, atol=1e-9)
+    assert np.allclose(slope[51:], 3.0, rtol=0, atol=1e-9)
+    assert len(sim._chunks) == 1  # the same compiled code ran both values
+
+
+def test_the_compiled_noise_stream_continues_after_a_split():
+    d = Diagram("noisy")
+    d.add(c=Constant([0.5]), n=NoisyZeroOrderHold(1, period=0.02, std=0.5, seed=3),
+          x=DiscreteIntegrator(1, period=0.01))
+    d.connect("c.y", "n.u")
+    d.connect("n.y", "x.u")
+    whole, first, second, _ = compiled_split(d, 1.0, 0.33, chunk_ticks=20)
+    assert np.std(whole["n.y"][:, 0]) > 0.3
+    assert_split_equals_whole(whole, first, second)
+
+
+@pytest.mark.parametrize("t_split", [0.0125, 4.2345])
+def test_compiled_section7_split_at_a_tick_equals_the_whole_run(section7, t_split):
+    from diagrams.compiled import CompiledSimulator
+
+    model, until, _ = section7
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sim = CompiledSimulator(model.diagram, progress=False)
+        whole = sim.run(60.0, until=until)
+        first = sim.run(t_split)
+        second = sim.run(60.0, until=until, start=sim.snapshot())
+    assert second.metadata["stop_reason"] == "until lam.lam"
+    assert_split_equals_whole(whole, first, second)

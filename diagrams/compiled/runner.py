@@ -28,24 +28,17 @@ from blocks.core import Block
 from blocks.symbolic import has_stream
 
 from ..diagram import Diagram
-from ..errors import BaseTickWarning, DiagramError, NonFiniteValueError, SimulationInterrupted
-from ..logs import run_metadata, summarize_blocks
+from ..errors import BaseTickWarning
 from ..plan import Plan
-from ..progress import Progress, Status
+from ..progress import Status
 from ..results import Results
 from ..simulator import Simulator
+from ..snapshot import Snapshot, SnapshotError
 from .fuse import Layout, hyperperiod_function, resolve_tunable, symbolic_predicate
+from .run import Chunk, CompiledRun
+from .ticks import TickStepper, compiled_snapshot
 
 __all__ = ["CompiledSimulator"]
-
-
-class _Chunk:
-    """One compiled chunk function and what its outputs hold."""
-
-    def __init__(self, fn: CompiledFunction, log: list[int], n_hyper: int,
-                 stop_slot: int | None, stop_py: Callable[[np.ndarray], Any] | None) -> None:
-        self.fn, self.log, self.n_hyper = fn, log, n_hyper
-        self.stop_slot, self.stop_py = stop_slot, stop_py
 
 
 class CompiledSimulator:
@@ -82,6 +75,8 @@ class CompiledSimulator:
         The diagram's plan (the interpreted simulator's schedule).
     results : Results or None
         The results of the last run (None before the first).
+    snapshots : list of Snapshot
+        The snapshots the last run took (``run(..., snapshot_at=[...])``).
     """
 
     def __init__(self, diagram: Diagram, dt: Any = None, log: str | list[str] | None = "all",
@@ -95,6 +90,8 @@ class CompiledSimulator:
         self.base: Fraction = self.plan.base
         self.progress = progress
         self.results: Results | None = None
+        self.snapshots: list[Snapshot] = []
+        self._end: Callable[[], np.ndarray] | None = None  # S after the last run's last tick
         self._first: Simulator | None = None
         self._dt = dt
         self._tick0_memo: dict[bytes, list[np.ndarray]] = {}
@@ -108,8 +105,8 @@ class CompiledSimulator:
         self._checked = [s for s, e in sorted(self.plan.owner.items())
                          if e.block.symbolic_failure]
         self._n_hyper = max(1, int(chunk_ticks) // self.layout.hyper)
-        self._chunks: dict[str, _Chunk] = {}  # by the chunk function's serialisation
-        self._memo: dict[Any, _Chunk] = {}  # by (until port, predicate object, progress)
+        self._chunks: dict[str, Chunk] = {}  # by the chunk function's serialisation
+        self._memo: dict[Any, Chunk] = {}  # by (until port, predicate object, progress)
 
     def _tick0(self) -> list[np.ndarray]:
         """Every output slot's value at tick 0, from one interpreted tick (what a block whose
@@ -147,7 +144,7 @@ class CompiledSimulator:
         return self.layout.state_vector(self.layout.initial_states(self._tick0)), P
 
     def prepare(self, until: tuple[str, Callable[[np.ndarray], Any]] | None = None,
-                progress_slot: int | None = None) -> _Chunk:
+                progress_slot: int | None = None) -> Chunk:
         """Trace, generate and compile the chunk function for this ``until`` (memoised)."""
         memo = (None if until is None else (until[0], id(until[1])), progress_slot)
         if memo in self._memo:
@@ -177,13 +174,32 @@ class CompiledSimulator:
             if note is not None:
                 note.close()
             self.build_s["compile"] = _time.perf_counter() - t1
-            self._chunks[key] = _Chunk(fn, log, self._n_hyper, stop_slot, stop_py)
+            stop = None if stop_fn is None else (
+                lambda vals, f=stop_fn, s=stop_slot: f.call([vals[s]])[0])
+            self._chunks[key] = Chunk(fn, log, self._n_hyper, stop_slot, stop_py,
+                                       TickStepper(self.layout, log, stop))
         self._memo[memo] = self._chunks[key]
         return self._chunks[key]
 
+    def snapshot(self) -> Snapshot:
+        """The state after the last run's last tick, to continue it with
+        ``run(t_end, start=snapshot)`` (docs/compiled.md, "Snapshots").
+
+        Raises
+        ------
+        SnapshotError
+            No run has ended yet (a run that failed leaves none).
+        """
+        if self._end is None:
+            raise SnapshotError(f"{self.plan.name}: no compiled run ended to take a snapshot of")
+        return compiled_snapshot(self.plan, self._end())
+
     def run(self, t_end: float, until: tuple[str, Callable[[np.ndarray], Any]] | None = None,
-            progress_of: tuple[str, Callable[[np.ndarray], float]] | None = None) -> Results:
-        """Run from t = 0 until ``t_end`` or until ``until`` holds; as `Simulator.run`.
+            progress_of: tuple[str, Callable[[np.ndarray], float]] | None = None, *,
+            start: Snapshot | None = None, snapshot_at: Sequence[float] = ()) -> Results:
+        """Run from t = 0, or from the snapshot ``start`` (of this diagram, compiled mode),
+        until ``t_end`` or until ``until`` holds; as `Simulator.run`. ``snapshot_at``: times
+        at the end of whose ticks to take a snapshot, into ``snapshots``.
 
         Raises
         ------
@@ -196,11 +212,31 @@ class CompiledSimulator:
         prog = None
         if progress_of is not None:
             prog = (self.plan.slot(progress_of[0], "progress_of"), progress_of[1])
+        k_end = self._tick(t_end)
+        S0 = None
+        if start is not None:
+            start.check_for(self.plan.fingerprint, self.plan.name, "compiled")
+            S0 = np.array(start.state()["S"], float)
+            if S0.shape != (self.layout.size,) or int(S0[0]) != start.tick:
+                raise SnapshotError(f"{self.plan.name}: the snapshot's state has "
+                                    f"{S0.size} values, the compiled layout {self.layout.size}")
+            if k_end < start.tick:
+                raise ValueError(f"run({t_end!r}, start=...): t_end is before the tick after "
+                                 f"the snapshot's (t = {start.time:.9g} s)")
+        k0 = 0 if start is None else start.tick
+        marks = sorted({self._tick(t) + 1 for t in snapshot_at})
+        if marks and not k0 < marks[0] <= marks[-1] <= k_end + 1:
+            raise ValueError(f"snapshot_at={list(snapshot_at)!r}: every time must lie within "
+                             "the run (after its start, not after t_end)")
         chunk = self.prepare(until, None if prog is None else prog[0])
-        k_end = int(Fraction(t_end).limit_denominator(10**12) / self.base)
-        self.results = _Run(self, chunk, k_end, prog).execute(
-            "t_end" if until is None else f"until {until[0]}")
+        self._end, self.snapshots = None, []
+        run = CompiledRun(self, chunk, k_end, prog, S0, marks)
+        self.results = run.execute("t_end" if until is None else f"until {until[0]}")
+        self.snapshots, self._end = run.taken, run.end
         return self.results
+
+    def _tick(self, t: float) -> int:
+        return int(Fraction(t).limit_denominator(10**12) / self.base)
 
 
 def _chunk_function(hyper: ca.Function, lay: Layout, n_hyper: int) -> ca.Function:
@@ -221,158 +257,3 @@ def _chunk_function(hyper: ca.Function, lay: Layout, n_hyper: int) -> ca.Functio
     args = [S] + ([ca.repmat(P, 1, n_hyper)] if lay.n_tunable else []) + (
         [W] if lay.n_stream else [])
     return ca.Function("chunk", [S, P, W], acc.call(args))
-
-
-class _Run:
-    """One run: the chunk loop, the preallocated logs and the stop search."""
-
-    def __init__(self, sim: CompiledSimulator, chunk: _Chunk, k_end: int,
-                 prog: tuple[int, Callable[[np.ndarray], float]] | None) -> None:
-        self.sim, self.chunk, self.k_end, self.prog = sim, chunk, k_end, prog
-        self.plan = plan = sim.plan
-        self.shapes = {s: plan.shapes[s] for s in chunk.log}
-        self.strides = {s: plan.owner[s].stride for s in chunk.log}
-        # only the samples written are ever read (results and errors cut to them): no fill
-        self.bufs = {s: np.empty((k_end // self.strides[s] + 1,) + self.shapes[s])
-                     for s in chunk.log}
-        self.ticks_per_call = chunk.n_hyper * sim.layout.hyper
-
-    def execute(self, until_reason: str) -> Results:
-        sim, fn = self.sim, self.chunk.fn
-        h = float(sim.base)
-        bar = Progress(self.k_end * h, sim.progress)
-        start = _time.perf_counter()
-        S, P = sim.start_vectors()
-        fn.args[1][:] = P
-        streams = self._streams()
-        k0, reason, last = 0, "t_end", self.k_end
-        try:
-            while k0 <= self.k_end:
-                fn.args[0][:] = S
-                if streams is not None:
-                    fn.args[2][:] = streams[k0 // self.ticks_per_call]
-                fn.trigger()
-                S = fn.res[0][:, -1].copy()
-                stop = self._stop_tick(k0)
-                last = min(self.k_end, k0 + self.ticks_per_call - 1,
-                           self.k_end if stop is None else stop)
-                self._store(k0, last)
-                if stop is not None and stop <= self.k_end:
-                    reason = until_reason
-                    break
-                if last >= self.k_end:
-                    break
-                self._check_state(S, k0)
-                k0 += self.ticks_per_call
-                self._show(bar, last)
-        except NonFiniteValueError as exc:
-            exc.results = self._results(exc.k, _time.perf_counter() - start, "error")
-            raise
-        except KeyboardInterrupt as exc:  # every tick before k0 is stored: keep them
-            t = k0 * float(sim.base)
-            raise SimulationInterrupted(
-                f"run interrupted at t={t:.6g} s; the results of the {k0} completed tick(s) "
-                "are in .results", None, t, {},
-                self._results(k0, _time.perf_counter() - start, "interrupted")) from exc
-        finally:
-            bar.close()
-        res = self._results(last + 1, _time.perf_counter() - start, reason)
-        summarize_blocks(self.plan.entries, res)
-        return res
-
-    def _streams(self) -> np.ndarray | None:
-        """Row c: the stream input of call c (each streaming block's values,
-        ``symbolic_stream``, drawn for the whole run; column-major, one column per
-        hyperperiod)."""
-        lay = self.sim.layout
-        if not lay.streams:
-            return None
-        calls = self.k_end // self.ticks_per_call + 1
-        n_hyper = self.chunk.n_hyper
-        parts = []
-        for bi, (_, m, firings) in lay.streams.items():
-            count = calls * n_hyper * firings
-            vals = np.asarray(lay.entries[bi].block.symbolic_stream(count), dtype=float)
-            if vals.shape != (count, m):
-                raise DiagramError(f"block {lay.entries[bi].name!r}: symbolic_stream({count}) "
-                                   f"has shape "
-                                   f"{vals.shape}, expected {(count, m)}")
-            parts.append(vals.reshape(calls, n_hyper, firings * m))
-        return np.concatenate(parts, axis=2).reshape(calls, -1)
-
-    def _stop_tick(self, k0: int) -> int | None:
-        """The first tick of this chunk where ``until`` holds, or None."""
-        fn, chunk = self.chunk.fn, self.chunk
-        if chunk.stop_py is None:
-            hits = np.flatnonzero(fn.res[1].ravel())
-            return None if not hits.size else k0 + int(hits[0])
-        stop_slot = chunk.stop_slot
-        i = chunk.log.index(stop_slot)
-        st = self.strides[stop_slot]
-        vals = fn.res[2 + i].T.reshape((-1,) + self.shapes[stop_slot])
-        for j, v in enumerate(vals):
-            if chunk.stop_py(v):
-                return k0 + j * st
-        return None
-
-    def _store(self, k0: int, last: int) -> None:
-        """Copy this chunk's samples at ticks k0..last into the logs; check them finite."""
-        fn = self.chunk.fn
-        first_bad = None
-        for i, s in enumerate(self.chunk.log):
-            st = self.strides[s]
-            c0, count = k0 // st, (last - k0) // st + 1
-            block = fn.res[2 + i].T[:count].reshape((count,) + self.shapes[s])
-            self.bufs[s][c0:c0 + count] = block
-            ok = np.isfinite(block.reshape(count, -1)).all(axis=1)
-            if not ok.all():
-                k_bad = (c0 + int(np.argmin(ok))) * st
-                if first_bad is None or (k_bad, s) < first_bad:  # the first one computed
-                    first_bad = (k_bad, s)
-        if first_bad is not None:
-            k_bad, s = first_bad
-            name = self.plan.owner[s].name
-            t_bad = k_bad * float(self.sim.base)
-            why = self.plan.owner[s].block.symbolic_failure
-            err = NonFiniteValueError(
-                f"non-finite value in output {self.plan.slot_names[s]!r} of block {name!r} at "
-                f"t={t_bad:.6g} s (compiled mode)" + (f": {why}" if why else ""),
-                name, t_bad, {}, None)
-            err.k = last + 1
-            raise err
-
-    def _check_state(self, S: np.ndarray, k0: int) -> None:
-        if math.isfinite(S.dot(S)):
-            return
-        lay = self.sim.layout
-        bad = [lay.entries[bi].name for bi, (a, n) in {**lay.cont, **lay.disc}.items()
-               if not np.isfinite(S[a:a + n]).all()]
-        t = (k0 + self.ticks_per_call) * float(self.sim.base)
-        err = NonFiniteValueError(f"non-finite state of block(s) {bad} by t={t:.6g} s "
-                                  "(compiled mode)", bad[0] if bad else "<state>", t, {}, None)
-        err.k = k0 + self.ticks_per_call
-        raise err
-
-    def _show(self, bar: Progress, last: int) -> None:
-        h = float(self.sim.base)
-        if self.prog is None:
-            bar.update(last * h)
-            return
-        s, frac = self.prog
-        st = self.strides[s]
-        bar.update(last * h, frac(self.bufs[s][last // st]))
-
-    def _results(self, k: int, wall: float, reason: str) -> Results:
-        sim, plan = self.sim, self.plan
-        signals, strides = {}, {}
-        for s in sim.log_slots:
-            st = self.strides[s]
-            n = (k - 1) // st + 1 if k > 0 else 0
-            signals[plan.slot_names[s]] = self.bufs[s][:n]
-            strides[plan.slot_names[s]] = st
-        tunable = {t.name: np.asarray(getattr(sim.layout.block(t.block), t.attr), float).tolist()
-                   for t in sim.layout.tunable}
-        meta = run_metadata(plan, k, wall, reason, mode="compiled",
-                            chunk_ticks=self.ticks_per_call, build_s=dict(sim.build_s),
-                            tunable=tunable, versions={"casadi_codegen": ca.__version__})
-        return Results(signals, strides, plan.base, meta, aliases=dict(plan.aliases))
