@@ -47,6 +47,10 @@
     The robot's run replayed (`diagrams.fig1.animate_cli`); ``smcosim run --animate`` also
     writes ``run.mp4`` into the run's folder.
 
+``smcosim replay RESULTS --out DIR|FILE.html [--fps F]``
+    The run in the browser: one self-contained page (`diagrams.fig1.replay`);
+    ``smcosim run --replay`` also writes ``replay.html`` into the run's folder.
+
 ``smcosim cases``
     Lists the registered cases (built-in, and those packages add through the entry-point
     group ``smcosim.cases``, docs/own_robot.md) and the commands each takes.
@@ -69,6 +73,7 @@ from .animate import add_animate_parser
 from .compare import add_audit_parser, add_compare_parser
 from .exit_status import guarded
 from .passthrough import PASSTHROUGH, add_passthrough_parsers
+from .replay import add_replay_parser
 from .run import add_run_parser
 from .see import add_see_parsers
 from .sweep import add_sweep_parser
@@ -95,6 +100,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_audit_parser(sub)
     add_sweep_parser(sub)
     add_animate_parser(sub)
+    add_replay_parser(sub)
     sub.add_parser("cases", help="list the registered cases").set_defaults(func=_cases)
     add_see_parsers(sub)
     add_passthrough_parsers(sub)

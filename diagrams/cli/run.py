@@ -38,6 +38,8 @@ def add_run_parser(sub: Any) -> Any:
                      help="no progress bar")
     run.add_argument("--animate", action="store_true",
                      help="also write run.mp4, the robot's run replayed (smcosim animate)")
+    run.add_argument("--replay", action="store_true",
+                     help="also write replay.html, the run in the browser (smcosim replay)")
     run.add_argument("--debug", action="store_true", help="show tracebacks")
     run.set_defaults(func=run_command)
     return run
@@ -73,6 +75,10 @@ def run_command(args: argparse.Namespace) -> int:
         from ..fig1.animate_cli import animate_into
 
         sys.stdout.write(f"wrote {animate_into(out, args.progress)}\n")
+    if args.replay:
+        from ..fig1.replay import replay_into
+
+        sys.stdout.write(f"wrote {replay_into(out)}\n")
     return 0
 
 

@@ -37,7 +37,7 @@ from diagrams.results import Results, ResultsFormatError
 from .case import CaseStudy
 from .rows import map_rows
 
-__all__ = ["Animation", "AnimationError", "FramePoses", "load_run"]
+__all__ = ["Animation", "AnimationError", "FramePoses", "frame_poses", "load_run"]
 
 #: The signals a results file must hold to be replayed.
 NEEDED = ("robot.q", "lam.lam", "path.p_ref")
@@ -112,9 +112,11 @@ class FramePoses:
     active: np.ndarray
 
 
-def _poses(case: CaseStudy, t: np.ndarray) -> FramePoses:
+def frame_poses(case: CaseStudy, t: np.ndarray) -> FramePoses:
+    """What moves at the times ``t`` (s): the robot's state held there (the last base tick at
+    or before each time, as `Results.at`), its forward kinematics in one CasADi map."""
     task = case.model.task
-    idx = np.minimum(np.searchsorted(case.t, t - 1e-12), len(case.t) - 1)
+    idx = np.clip(np.searchsorted(case.t, t + 1e-12, side="right") - 1, 0, len(case.t) - 1)
     full = ca.vertcat(task.q, task.q_held)
     origins = task.chain.link_origins(full)
     nozzle = task.endpoints[:, -1]
@@ -159,7 +161,7 @@ class Animation:
         self.case, self.fps, self.speed = case, float(fps), float(speed)
         t_end = float(case.t[-1])
         n_frames = int(np.floor(t_end / speed * fps + 1e-9)) + 1
-        self.poses = _poses(case, np.arange(n_frames) * speed / fps)
+        self.poses = frame_poses(case, np.arange(n_frames) * speed / fps)
         self.fig = Figure(figsize=size, dpi=dpi)
         self._build()
 
