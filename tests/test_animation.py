@@ -13,6 +13,7 @@ import casadi as ca
 import numpy as np
 import pytest
 from PIL import Image
+from seeing import bad_results_files
 
 from diagrams.cases.section7 import build_section7
 from diagrams.cli import main
@@ -119,14 +120,7 @@ def test_mp4_and_gif_have_the_frames_and_duration(saved, tmp_path):
 
 
 def test_bad_results_files_are_refused_by_name(saved, tmp_path, capsys):
-    junk = tmp_path / "junk.npz"
-    junk.write_bytes(b"not a zip")
-    cut = tmp_path / "cut.npz"
-    cut.write_bytes(saved.read_bytes()[:5000])
-    foreign = Results({"x.y": np.zeros((3, 1))}, {"x.y": 1}, base=1, metadata={"ticks": 3})
-    other = foreign.save(tmp_path / "other.npz")
-    for path, says in ((junk, "not a results file"), (cut, "cut.npz"),
-                       (other, "not a run of the Fig. 1 scheme")):
+    for path, says in bad_results_files(saved, tmp_path):
         with pytest.raises(AnimationError, match=says):
             load_run(path)
         assert main(["animate", str(path), "--out", str(tmp_path / "x.mp4")]) == 2
