@@ -98,6 +98,9 @@ def test_the_page_loads_without_console_errors_and_draws_the_robot(loaded):
 
     driver, data = loaded
     assert _errors(driver) == []
+    fetched = driver.execute_script("return performance.getEntriesByType('resource')"
+                                    ".map(e => e.name).filter(n => !n.startsWith('data:'))")
+    assert fetched == [], f"the page fetched {fetched}"
     assert "WebGL" not in driver.find_element(By.ID, "robot").text  # plotly's "no WebGL" note
     img = _shot(driver.find_element(By.ID, "robot"))
     dark = (img.sum(axis=2) < 200).mean()  # the black links, the axes' text

@@ -24,7 +24,7 @@ pytestmark = pytest.mark.skipif(shutil.which("dot") is None,
 @pytest.fixture(scope="module")
 def page(tmp_path_factory):
     code = re.findall(r"```python\n(.*?)```", PAGE.read_text(encoding="utf-8"), flags=re.S)
-    assert len(code) == 4
+    assert len(code) == 5
     out = tmp_path_factory.mktemp("seeing")
     ns: dict = {}
     cwd = Path.cwd()
@@ -68,6 +68,20 @@ def test_browsing_the_delayed_loop(page):
     assert labels == ["k.y", "upper limit (e.y)"]
     np.testing.assert_array_equal(ax_k.get_lines()[1].get_ydata(), e)
     assert (page["out"] / "browse.png").stat().st_size > 10_000
+
+
+def test_the_browser_replay_example(page):
+    """"The run in the browser": the page it writes holds the frames it prints (the numbers
+    behind them are tests/test_replay.py's, the browser's tests/test_replay_browser.py's)."""
+    from diagrams.fig1.replay import read_page_data
+
+    written = page["out"] / page["page"]
+    assert page["page"] == Path("short") / "replay.html" and written.is_file()
+    assert len(page["frames"]["t"]) == int(np.floor(0.6 * 30 + 1e-9)) + 1 == 19
+    assert read_page_data(written)["frames"] == page["frames"] == page["data"]["frames"]
+    text = PAGE.read_text(encoding="utf-8")
+    assert "# short/replay.html 19 frames" in text
+    assert "<!-- Issue 21, part 3" not in text
 
 
 def test_section7_pictures_are_current(tmp_path):
