@@ -50,7 +50,7 @@ def browser():
     # headless, as root in CI; WebGL (the 3-D view) through the software renderer SwiftShader
     for arg in ("--headless=new", "--no-sandbox", "--window-size=1400,900",
                 "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
-                "--proxy-server=127.0.0.1:9", "--no-first-run"):
+                "--proxy-server=127.0.0.1:9", "--no-first-run", "--disable-dev-shm-usage"):
         opts.add_argument(arg)
     opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
     driver = webdriver.Chrome(service=Service(DRIVER), options=opts)
@@ -106,6 +106,14 @@ def test_the_page_loads_without_console_errors_and_draws_the_robot(loaded):
     dark = (img.sum(axis=2) < 200).mean()  # the black links, the axes' text
     assert img.shape[0] > 300 and img.shape[1] > 300
     assert dark > 0.002, f"the 3-D view looks blank ({dark:.4%} dark pixels)"
+    # the robot's own pixels: what changes when its traces (links, tool, points) are hidden
+    show = "Plotly.restyle(document.getElementById('robot'), {visible: %s}, [0, 1, 2, 4, 5])"
+    driver.execute_script(show % "false")
+    _settle(driver)
+    bare = _shot(driver.find_element(By.ID, "robot"))
+    driver.execute_script(show % "true")
+    robot = (np.abs(img - bare).sum(axis=2) > 60).mean()
+    assert robot > 0.002, f"the robot is not drawn ({robot:.4%} of the view is its own)"
     drawn = driver.execute_script(
         "const g = document.getElementById('robot'); return [0, 2].map(i => "
         "[g.data[i].x, g.data[i].y, g.data[i].z]);")
