@@ -59,8 +59,8 @@
     scene: {xaxis: axis(0, "x"), yaxis: axis(1, "y"), zaxis: axis(2, "z"),
       aspectmode: "manual",
       aspectratio: {x: span[0] / big, y: span[1] / big, z: span[2] / big},
-      camera: {eye: {x: 1.6 * Math.cos(el) * Math.cos(az), y: 1.6 * Math.cos(el) * Math.sin(az),
-        z: 1.6 * Math.sin(el)}}},
+      camera: {eye: {x: 2 * Math.cos(el) * Math.cos(az), y: 2 * Math.cos(el) * Math.sin(az),
+        z: 2 * Math.sin(el)}}},
   };
 
   // ------------------------------------------------------------ signals on one time axis
