@@ -192,12 +192,13 @@ def test_run_replay_writes_the_page_into_the_runs_folder(saved, tmp_path, monkey
     """``smcosim run --replay``: after the run's folder is complete, ``replay.html`` in it (the
     case's runner is stood in for by one that writes the short run's results)."""
     from diagrams import cli
+    from diagrams.cli import run
 
     def runner(out, **_):
         (out / "results.npz").write_bytes(saved.read_bytes())
         return f"ran into {out}\n"
 
-    monkeypatch.setattr(cli, "_runner", lambda name: runner)
+    monkeypatch.setattr(run, "case_runner", lambda name: runner)
     out = tmp_path / "out"
     assert cli.main(["run", "--out", str(out), "--replay", "--no-progress"]) == 0
     assert capsys.readouterr().out == f"ran into {out}\nwrote {out / 'replay.html'}\n"
