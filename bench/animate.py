@@ -34,6 +34,16 @@ def bench(results: Path, fps: float, speed: float, out: Path) -> dict[str, float
             "cpus": os.cpu_count()}
 
 
+def saved_run(results: Path | None, folder: Path) -> Path:
+    """``results``, or (None) the Section 7 case study run now (not timed) and saved in
+    ``folder``."""
+    if results is not None:
+        return results
+    from diagrams.cases.section7.case_study import run_case_study
+
+    return run_case_study(progress=False).results.save(folder / "results.npz")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--results", type=Path, default=None)
@@ -42,11 +52,7 @@ def main() -> None:
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        results = args.results
-        if results is None:
-            from diagrams.cases.section7.case_study import run_case_study
-
-            results = run_case_study(progress=False).results.save(Path(tmp) / "results.npz")
+        results = saved_run(args.results, Path(tmp))
         out = bench(results, args.fps, args.speed, Path(tmp) / "run.mp4")
     if args.json:
         print(json.dumps(out))

@@ -26,6 +26,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from animate import saved_run  # bench/animate.py, beside this script
+
 from diagrams.fig1.animation import load_run
 from diagrams.fig1.replay import page_html, plotly_js
 from diagrams.fig1.replay_data import replay_data
@@ -85,11 +87,7 @@ def main() -> None:
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        results = args.results
-        if results is None:
-            from diagrams.cases.section7.case_study import run_case_study
-
-            results = run_case_study(progress=False).results.save(Path(tmp) / "results.npz")
+        results = saved_run(args.results, Path(tmp))
         runs = [bench(results, args.fps, Path(tmp) / "replay.html")
                 for _ in range(max(1, args.repeat))]
         out = min(runs, key=lambda r: r["total_s"])
