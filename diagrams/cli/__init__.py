@@ -5,7 +5,8 @@
     Runs a case (`diagrams.registry`; default ``section7``: the Fig. 1 loop in the Section
     7.3 conditions; ``--case panda``: the same study on the Franka Panda, docs/panda.md)
     with a progress bar and writes
-    Figs 5-12 (``figNN.png``), the results (``results.npz``) and ``summary.json`` into DIR,
+    Figs 5-12 (``figNN.png``; ``--format svg|pdf``, ``--dpi N``), the results
+    (``results.npz``) and ``summary.json`` into DIR,
     all at once (`diagrams.outfolder`). ``--fmu PATH`` runs a given plant FMU (model
     exchange, parameters ``q0[i]``) instead of the native model or the project's own FMU.
     An interrupted (Ctrl-C) or failed run writes nothing into DIR; what it computed goes to

@@ -31,6 +31,10 @@ def add_run_parser(sub: Any) -> Any:
                      help="a robot of one's own (with --task; docs/own_robot.md)")
     run.add_argument("--task", default=None, metavar="TOML",
                      help="the task file placing the Section 7 task for --robot")
+    run.add_argument("--format", choices=("png", "svg", "pdf"), default="png",
+                     help="file format of the figures (default: png)")
+    run.add_argument("--dpi", type=float, default=None,
+                     help="resolution of the figures (default: 120)")
     bar = run.add_mutually_exclusive_group()
     bar.add_argument("--progress", dest="progress", action="store_const", const=True,
                      default=None, help="progress bar on stderr even when it is not a terminal")
@@ -53,12 +57,13 @@ def run_command(args: argparse.Namespace) -> int:
     run = _robot_runner(args) if args.robot or args.task else case_runner(args.case or "section7")
 
     plant = _plant(args)
+    figures = _figure_options(run, args)
     stage = StagedFolder(args.out)  # refuses a bad --out before any time is spent
     interrupted = (KeyboardInterrupt, *[e for e in (getattr(errors, "SimulationInterrupted",
                                                             None),) if e is not None])
     try:
         report = run(stage.path, plant=plant, integrator=args.integrator,
-                     progress=args.progress, **_mode_option(run, args.mode))
+                     progress=args.progress, **_mode_option(run, args.mode), **figures)
     except BaseException as exc:
         stage.discard()
         if isinstance(exc, interrupted):
@@ -139,14 +144,37 @@ def _save_partial(exc: BaseException, out: Path) -> str:
 def _mode_option(run: Any, mode: str) -> dict[str, str]:
     """``{"mode": mode}`` for a case's ``run`` that takes it; a case whose ``run`` has no
     ``mode`` parameter runs as it is (only the default ``--mode auto`` is accepted for it)."""
-    import inspect
-
-    params = inspect.signature(run).parameters.values()
-    if any(p.name == "mode" or p.kind is p.VAR_KEYWORD for p in params):
+    if _takes(run, "mode"):
         return {"mode": mode}
     if mode != "auto":
         raise UsageError(f"--mode {mode}: this case's run() takes no mode")
     return {}
+
+
+def _figure_options(run: Any, args: argparse.Namespace) -> dict[str, Any]:
+    """``{"figures": {"fmt": ..., "dpi": ...}}`` for the runner when ``--format`` or
+    ``--dpi`` is given (checked before the run), else ``{}``; a case whose ``run`` takes no
+    ``figures`` is refused with them."""
+    if args.format == "png" and args.dpi is None:
+        return {}
+    if not _takes(run, "figures"):
+        raise UsageError("--format/--dpi: this case's run() takes no figures option")
+    from ..fig1.figures import DPI, check_figure_options
+
+    dpi = DPI if args.dpi is None else args.dpi
+    try:
+        check_figure_options(args.format, dpi)
+    except ValueError as exc:
+        raise UsageError(f"--dpi/--format: {exc}") from None
+    return {"figures": {"fmt": args.format, "dpi": dpi}}
+
+
+def _takes(run: Any, name: str) -> bool:
+    """Whether ``run`` accepts the keyword ``name`` (or any keyword)."""
+    import inspect
+
+    params = inspect.signature(run).parameters.values()
+    return any(p.name == name or p.kind is p.VAR_KEYWORD for p in params)
 
 
 def _say_mode(cmd: str, summary: Path, asked: str) -> None:

@@ -29,6 +29,7 @@ from diagrams.results import jsonable
 
 from .analysis import Fig1Analysis
 from .claims import claims
+from .limits import signal_limits
 from .spray import SprayLayout, check_spray_task
 
 __all__ = ["CaseStudy", "run_case", "run_and_write", "write_and_report", "write_outputs"]
@@ -102,26 +103,33 @@ class CaseStudy(Fig1Analysis):
         out["claims"] = claims(self, out)
         return out
 
-    def write_figures(self, out: Path) -> dict[str, Path]:
+    def write_figures(self, out: Path, **options: Any) -> dict[str, Path]:
         """Write this run's figures into ``out`` (the spray task's Figs 5-12,
-        `diagrams.fig1.figures.write_all`); a case with figures of its own overrides this,
-        with `check` and `summary` (``run_case(..., analysis=ThatClass)``)."""
+        `diagrams.fig1.figures.write_all`; ``options``: its ``fmt`` and ``dpi``); a case with
+        figures of its own overrides this, with `check` and `summary`
+        (``run_case(..., analysis=ThatClass)``)."""
         from .figures import write_all  # matplotlib: imported only to draw
 
-        return write_all(self, out)
+        return write_all(self, out, **options)
 
-    def figure_tasks(self, out: Path) -> tuple[dict[str, Path], list[Callable[[], Any]]]:
+    def figure_tasks(self, out: Path, **options: Any
+                     ) -> tuple[dict[str, Path], list[Callable[[], Any]]]:
         """The figures' paths and one task per figure drawing it (`write_outputs` spreads them
-        over processes, `diagrams.forked`); a case that overrides `write_figures` gets one
-        task calling it in this process (the first task runs in the caller)."""
+        over processes, `diagrams.forked`; ``options``: `write_all`'s ``fmt`` and ``dpi``); a
+        case that overrides `write_figures` gets one task calling it (with ``options``) in
+        this process (the first task runs in the caller)."""
         if type(self).write_figures is not CaseStudy.write_figures:
             paths: dict[str, Path] = {}
-            return paths, [lambda: paths.update(self.write_figures(out))]
-        from .figures import FIGURES, figure_tasks
+            return paths, [lambda: paths.update(self.write_figures(out, **options))]
+        from .figures import DPI, check_figure_options, figure_paths, figure_tasks
 
+        fmt, dpi = options.pop("fmt", "png"), options.pop("dpi", DPI)
+        if options:
+            raise TypeError(f"figure options {sorted(options)}: only fmt and dpi")
+        check_figure_options(fmt, dpi)
         self.signals  # noqa: B018  (computed once here, before `run_forked` forks)
-        paths = {key: out / f"{key}.png" for key in FIGURES}
-        return paths, figure_tasks(self, paths)
+        paths = figure_paths(out, fmt)
+        return paths, figure_tasks(self, paths, dpi, fmt)
 
 
 def memo_key(params: Any, plant: Any, t_max: float, integrator: str,
@@ -216,23 +224,25 @@ def _ref(obj: Any) -> str | None:
     return None if "<" in name or name.startswith(":") or name.endswith(":") else name
 
 
-def write_outputs(case: CaseStudy, out: Path, plant: str, jobs: int | None = None
-                  ) -> dict[str, Any]:
-    """Write the figures, ``results.npz`` and ``summary.json`` of ``case`` into ``out``; the
-    figures and ``results.npz`` over ``jobs`` processes (`diagrams.forked.run_forked`; None:
-    one per core).
+def write_outputs(case: CaseStudy, out: Path, plant: str, jobs: int | None = None,
+                  figures: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Write the figures (``figures``: `write_all`'s ``fmt`` and ``dpi``), ``results.npz``
+    (with the signals' limits, `signal_limits`) and ``summary.json`` of ``case`` into ``out``;
+    the figures and ``results.npz`` over ``jobs`` processes (`diagrams.forked.run_forked`;
+    None: one per core).
 
     Returns the summary as written (with ``wall_s_simulation``, ``plant`` and ``mode``, the
     simulator that ran: ``"compiled"`` or ``"interpreted"``, added).
     """
     from diagrams.forked import run_forked
 
+    paths, tasks = case.figure_tasks(out, **(figures or {}))  # options checked here
     summary = dict(case.summary)  # computed once, before the processes fork
+    case.results.metadata["limits"] = signal_limits(case)
     summary["wall_s_simulation"] = case.results.metadata["wall_s"]
     summary["plant"] = plant
     summary["mode"] = case.results.metadata.get("mode", "interpreted")
     out.mkdir(parents=True, exist_ok=True)
-    paths, tasks = case.figure_tasks(out)
     tasks.insert(1, lambda: case.results.save(out / "results.npz"))
     run_forked(tasks, jobs)
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=jsonable))
@@ -242,19 +252,23 @@ def write_outputs(case: CaseStudy, out: Path, plant: str, jobs: int | None = Non
 
 def run_and_write(build: Callable[..., Any], out: Path, params: Any = None,
                   plant: Any = "native", integrator: str = "rk4",
-                  progress: bool | None = None, **kwargs: Any) -> str:
+                  progress: bool | None = None, figures: dict[str, Any] | None = None,
+                  **kwargs: Any) -> str:
     """`run_case` (``kwargs``: its other options, e.g. ``analysis``, ``mode``), then
-    `write_and_report` into ``out``; returns the report for stdout."""
+    `write_and_report` into ``out`` (``figures``: the figures' ``fmt`` and ``dpi``); returns
+    the report for stdout."""
     t0 = time.perf_counter()
     case = run_case(build, params, plant=plant, progress=progress, integrator=integrator,
                     **kwargs)
-    return write_and_report(case, out, plant, time.perf_counter() - t0)
+    return write_and_report(case, out, plant, time.perf_counter() - t0, figures)
 
 
-def write_and_report(case: CaseStudy, out: Path, plant: Any, wall: float) -> str:
+def write_and_report(case: CaseStudy, out: Path, plant: Any, wall: float,
+                     figures: dict[str, Any] | None = None) -> str:
     """`write_outputs` of a finished run, and the report the command prints (``wall``: s)."""
     try:
-        summary = write_outputs(case, out, plant if isinstance(plant, str) else "fmu")
+        summary = write_outputs(case, out, plant if isinstance(plant, str) else "fmu",
+                                figures=figures)
     except KeyboardInterrupt as exc:  # the run is complete: keep its results for the caller
         exc.results = case.results
         raise

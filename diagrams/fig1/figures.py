@@ -13,26 +13,39 @@ continuous state, ``q̇`` the robot's joint velocities).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from ..forked import run_forked
+from .panels import (
+    STYLES,
+    active_rows,
+    columns,
+    largest_phi,
+    legend_outside,
+    limits_per_component,
+    panel,
+    shade_initial,
+    spike_inset,
+    stack,
+)
 
 if TYPE_CHECKING:
     from .case import CaseStudy
 
 __all__ = [
     "fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "fig11", "fig12",
-    "FIGURES", "figure_tasks", "write_all",
+    "DPI", "FIGURES", "FORMATS", "check_figure_options", "figure_paths",
+    "figure_tasks", "write_all",
 ]
 
 DPI = 120
-_STYLES = ("-", "--", "-.", ":")  # Fig. 6: {τ1, τ4} solid, {τ2, τ5} dashed, {τ3, τ6} dash-dot
+#: The formats `write_all` writes (``smcosim run --format``).
+FORMATS = ("png", "svg", "pdf")
 _XYZ = ("x", "y", "z")
 #: How the figures name a chain (`SerialChain.name`); other chains by their own name.
 ROBOT_NAMES = {"puma560": "PUMA-560", "panda": "Franka Panda"}
@@ -61,38 +74,6 @@ def _static(ends: np.ndarray) -> list[int]:
     """End-points that do not move over the run (the base point p_1)."""
     return [i for i in range(ends.shape[2])
             if np.abs(ends[:, :, i] - ends[0, :, i]).max() < 1e-12]
-
-
-# ----------------------------------------------------------------------------- helpers
-def _stack(nrows: int, height: float = 7.5, width: float = 7.0) -> tuple[Figure, list[Axes]]:
-    """A figure of ``nrows`` panels sharing the time axis."""
-    fig = Figure(figsize=(width, height), layout="constrained")
-    axes = fig.subplots(nrows, 1, sharex=True, squeeze=False)[:, 0].tolist()
-    axes[-1].set_xlabel("time [s]")
-    return fig, axes
-
-
-def _panel(ax: Axes, letter: str, title: str) -> None:
-    ax.set_title(f"({letter}) {title}", fontsize=10, loc="left")
-    ax.grid(True, lw=0.4, alpha=0.5)
-
-
-def _shade_initial(ax: Axes, case: CaseStudy, label: bool = False) -> None:
-    """Grey band over the initial error correction (t < t_1mm, spray off)."""
-    if case.t_1mm is not None:
-        ax.axvspan(0.0, case.t_1mm, color="0.88", lw=0,
-                   label="initial error correction (spray off)" if label else None)
-
-
-def _active_rows(ax: Axes, t: np.ndarray, active: np.ndarray, names: list[str]) -> None:
-    """One row per constraint, a tick mark at every base tick where it is active."""
-    for i, name in enumerate(names):
-        on = active[:, i]
-        ax.plot(t[on], np.full(int(on.sum()), i), ls="none", marker="|", ms=9, mew=1.0,
-                color=f"C{i % 10}", label=name)
-    ax.set_yticks(range(len(names)), names)
-    ax.set_ylim(-0.7, len(names) - 0.3)
-    ax.set_ylabel("active constraint")
 
 
 # ----------------------------------------------------------------------------- Fig. 5
@@ -151,38 +132,18 @@ def fig6(case: CaseStudy) -> Figure:
     t, tau = case.time("tau"), case.sig("tau")
     n = tau.shape[1]
     half = (n + 1) // 2
-    fig, axes = _stack(2, height=6.0)
+    fig, axes = stack(2, height=6.5)
     for k, (ax, joints) in enumerate(zip(axes, (range(half), range(half, n)), strict=True)):
         for j, i in enumerate(joints):
-            ax.plot(t, tau[:, i], ls=_STYLES[j], lw=1.0, color="k" if k == 0 else "0.25",
-                    label=rf"$\tau_{i + 1}$")
+            ax.plot(t, tau[:, i], ls=STYLES[j], lw=0.9, color=f"C{j}", label=rf"$\tau_{i + 1}$")
         ax.set_ylabel("torque [N m]")
-        ax.legend(loc="upper right", fontsize=8, ncol=len(joints))
-        _panel(ax, "ab"[k], "joint torques " + ", ".join(rf"$\tau_{i + 1}$" for i in joints))
-    styles = "{τ1, τ4} solid, {τ2, τ5} dashed, {τ3, τ6} dash-dot" if n == 6 else \
-        "line styles by position in the panel"
+        legend_outside(ax)
+        panel(ax, "ab"[k], "joint torques " + ", ".join(rf"$\tau_{i + 1}$" for i in joints))
+        spike_inset(ax, t, tau[:, list(joints)], [f"τ{i + 1}" for i in joints], "N m")
+    styles = "{τ1, τ4} solid blue, {τ2, τ5} dashed orange, {τ3, τ6} dash-dot green" \
+        if n == 6 else "colour and line style by position in the panel"
     fig.suptitle(f"Fig. 6: joint torques ({styles})", fontsize=10)
     return fig
-
-
-def _columns(ax: Axes, t: np.ndarray, f: np.ndarray, kind: str, names: Sequence[str], unit: str,
-             lw: float) -> None:
-    """Panel (c) of Figs 7 and 9: every component f_kind,i of the filtered switching action."""
-    for j in range(f.shape[1]):
-        ax.plot(t, f[:, j], ls=_STYLES[j % 3], lw=lw, label=rf"$f_{{{kind},{names[j]}}}$")
-    ax.set_ylabel(rf"$f_{{{kind}}}$ [{unit}]")
-    ax.legend(loc="upper right", fontsize=8, ncol=f.shape[1])
-
-
-def _largest_phi(ax: Axes, t: np.ndarray, phi: np.ndarray, kind: str, unit: str) -> None:
-    """Panel (b) of Figs 7 and 9: max_i φ_kind,i against its limit 0."""
-    label = rf"$\max_i \phi_{{{kind},i}}$"
-    ax.plot(t, phi.max(axis=1), color="k", lw=0.8, label=label)
-    ax.axhline(0.0, color="C3", ls="--", lw=0.8, label="limit 0")
-    ax.set_ylabel(f"{label} [{unit}]")
-    ax.legend(loc="lower right", fontsize=8)
-    name = {"PC": "PCA", "RR": "RRS"}[kind]
-    _panel(ax, "b", f"largest {name} constraint function (all fulfilled iff <= 0)")
 
 
 # ----------------------------------------------------------------------------- Fig. 7
@@ -196,12 +157,12 @@ def fig7(case: CaseStudy) -> Figure:
     """
     t = case.time("phi_pc")
     phi = case.sig("phi_pc")
-    fig, (a, b, c) = _stack(3)
-    _active_rows(a, t, phi >= 0, list(case.model.pca_constraints.names))
-    _panel(a, "a", r"active workspace constraints ($\phi_{PC,i} \geq 0$)")
-    _largest_phi(b, t, phi, "PC", "m")
-    _columns(c, t, case.sig("f_pc"), "PC", _XYZ, "m", 1.0)
-    _panel(c, "c", r"correction $f_{PC}$ generated by the PCA")
+    fig, (a, b, c) = stack(3)
+    active_rows(a, t, phi >= 0, list(case.model.pca_constraints.names))
+    panel(a, "a", r"active workspace constraints ($\phi_{PC,i} \geq 0$)")
+    largest_phi(b, t, phi, "PC", "m")
+    columns(c, t, case.sig("f_pc"), "PC", _XYZ, "m", 1.0)
+    panel(c, "c", r"correction $f_{PC}$ generated by the PCA")
     fig.suptitle("Fig. 7: behaviour of the path conditioning", fontsize=10)
     return fig
 
@@ -219,21 +180,23 @@ def fig8(case: CaseStudy) -> Figure:
     ax.plot(s["p"][:, 1], s["p"][:, 2], color="k", lw=0.7, label="tracked point $p$")
     ax.plot(*s["p"][0, 1:], "ko", ms=4)
     ax.annotate("p(0)", s["p"][0, 1:], textcoords="offset points", xytext=(5, -10), fontsize=8)
-    for val, name in ((prm.y_a, "a"), (prm.y_b, "b")):
+    for val, name in ((prm.y_a, "a"), (prm.y_b, "b")):  # labels outside the data, on top
         ax.axvline(val, color="0.3", ls="--", lw=0.9)
-        ax.annotate(f"{name}: y = {val:g}", (val, prm.z_d), textcoords="offset points",
-                    xytext=(3, -25), fontsize=8)
-    for val, name in ((prm.z_c, "c"), (prm.z_d, "d")):
+        ax.annotate(f"{name}: y = {val:g}", (val, 1.0), xycoords=ax.get_xaxis_transform(),
+                    xytext=(0, 3), textcoords="offset points", ha="center", va="bottom",
+                    fontsize=8)
+    for val, name in ((prm.z_c, "c"), (prm.z_d, "d")):  # and on the right
         ax.axhline(val, color="0.3", ls="--", lw=0.9)
-        ax.annotate(f"{name}: z = {val:g}", (prm.y_b, val), textcoords="offset points",
-                    xytext=(-60, 3), fontsize=8)
+        ax.annotate(f"{name}: z = {val:g}", (1.0, val), xycoords=ax.get_yaxis_transform(),
+                    xytext=(3, 0), textcoords="offset points", ha="left", va="center",
+                    fontsize=8)
     ax.set_aspect("equal")
     ax.set_xlabel("y [m]")
     ax.set_ylabel("z [m]")
     ax.grid(True, lw=0.4, alpha=0.5)
-    ax.legend(loc="upper left", fontsize=8, bbox_to_anchor=(1.01, 1.0))
+    ax.legend(loc="upper center", fontsize=8, bbox_to_anchor=(0.5, -0.1), ncol=3)
     ax.set_title("Fig. 8: front view of the reference paths and the tracking point; "
-                 "limit planes dashed", fontsize=10)
+                 "limit planes dashed", fontsize=10, pad=16)
     return fig
 
 
@@ -249,16 +212,16 @@ def fig9(case: CaseStudy) -> Figure:
     phi = case.sig("phi_rr")
     act = phi >= 0
     ever = [i for i in range(len(names)) if act[:, i].any()]
-    fig, (a, b, c) = _stack(3)
+    fig, (a, b, c) = stack(3)
     if ever:
-        _active_rows(a, t, act[:, ever], [names[i] for i in ever])
+        active_rows(a, t, act[:, ever], [names[i] for i in ever])
     never = len(names) - len(ever)
-    _panel(a, "a", rf"active RRS constraints ($\phi_{{RR,i}} \geq 0$; {never} of "
+    panel(a, "a", rf"active RRS constraints ($\phi_{{RR,i}} \geq 0$; {never} of "
            f"{len(names)} never active)")
-    _largest_phi(b, t, phi, "RR", "m, -, rad")
+    largest_phi(b, t, phi, "RR", "m, -, rad")
     f = case.sig("f_rr")
-    _columns(c, t, f, "RR", [str(j + 1) for j in range(f.shape[1])], "rad/s", 0.9)
-    _panel(c, "c", r"null-space action $f_{RR}$ generated by the supervisor")
+    columns(c, t, f, "RR", [str(j + 1) for j in range(f.shape[1])], "rad/s", 0.9)
+    panel(c, "c", r"null-space action $f_{RR}$ generated by the supervisor")
     fig.suptitle("Fig. 9: behaviour of the redundancy resolution scheme", fontsize=10)
     return fig
 
@@ -284,7 +247,7 @@ def fig10(case: CaseStudy) -> Figure:
     shown = [i for i in range(last + 1) if i not in hidden]
     for k, i in enumerate(shown):
         same = [j for j, i0 in twins.items() if i0 == i]
-        a.plot(ends[:, 0, i], ends[:, 1, i], lw=0.9, ls=_STYLES[k % 3], color=f"C{k}",
+        a.plot(ends[:, 0, i], ends[:, 1, i], lw=0.9, ls=STYLES[k % 3], color=f"C{k}",
                label=f"$p_{i + 1}$" + (" (nozzle)" if i == last else "")
                + "".join(f" (= $p_{j + 1}$)" for j in same))
     a.plot(s["p"][:, 0], s["p"][:, 1], color="k", lw=0.9, label="$p$")
@@ -297,24 +260,24 @@ def fig10(case: CaseStudy) -> Figure:
     a.set_xlabel("x [m]")
     a.set_ylabel("y [m]")
     a.legend(loc="upper left", fontsize=8, bbox_to_anchor=(1.01, 1.0))
-    _panel(a, "a", "top view of the link end-points and p ("
+    panel(a, "a", "top view of the link end-points and p ("
            + ", ".join(f"p{i + 1}" for i in hidden) + " not shown)")
     b = fig.add_subplot(gs[1])
     qn = s["q_norm"]
     for j in range(qn.shape[1]):
-        b.plot(t, qn[:, j], lw=1.0, ls=_STYLES[j % 3], label=f"$q_{{norm,{j + 1}}}$")
+        b.plot(t, qn[:, j], lw=1.0, ls=STYLES[j % 3], label=f"$q_{{norm,{j + 1}}}$")
     for v in (1.0, -1.0):
         b.axhline(v, color="C3", ls="--", lw=0.8)
     b.set_ylabel(r"$q_{norm}$ [-]")
     b.legend(loc="upper left", fontsize=8, bbox_to_anchor=(1.01, 1.0))
-    _panel(b, "b", r"normalised joint positions (limits $\pm 1$)")
+    panel(b, "b", r"normalised joint positions (limits $\pm 1$)")
     c = fig.add_subplot(gs[2], sharex=b)
     c.plot(t, s["beta"] - prm.beta_max, color="k", lw=0.9, label=r"$\sigma_{RR,or}$")
     c.axhline(0.0, color="C3", ls="--", lw=0.8, label="limit 0")
     c.set_ylabel(r"$\beta - \beta_{max}$ [rad]")
     c.set_xlabel("time [s]")
     c.legend(loc="upper left", fontsize=8, bbox_to_anchor=(1.01, 1.0))
-    _panel(c, "c", "constraint function of the tool orientation")
+    panel(c, "c", "constraint function of the tool orientation")
     fig.suptitle("Fig. 10: fulfilment of the RRS constraints", fontsize=10)
     return fig
 
@@ -324,17 +287,17 @@ def fig11(case: CaseStudy) -> Figure:
     """Fig. 11: the SAA (eqs 13-15, split per Section 7.1.1): (a) λ̇ = f_SA,W f_SA,J λ̇_d,
     (b) f_SA,W (workspace speed, eq 11), (c) f_SA,J (joint speeds, eq 12)."""
     t = case.time("lam_dot")
-    fig, (a, b, c) = _stack(3)
+    fig, (a, b, c) = stack(3)
     for ax, role, lab, title in (
         (a, "lam_dot", r"$\dot\lambda$ [rad/s]", "scale factor generated by the SAA"),
         (b, "f_w", r"$f_{SA,W}$ [-]", "subsignal for the workspace speed constraint"),
         (c, "f_j", r"$f_{SA,J}$ [-]", "subsignal for the joint velocity constraints"),
     ):
-        _shade_initial(ax, case, label=ax is a)
+        shade_initial(ax, case, label=ax is a)
         ax.plot(t, case.sig(role)[:, 0], color="k", lw=0.9)
         ax.set_ylabel(lab)
         ax.set_ylim(-0.05, 1.1)
-        _panel(ax, "abc"[(a, b, c).index(ax)], title)
+        panel(ax, "abc"[(a, b, c).index(ax)], title)
     a.axhline(case.model.params.lam_dot_d, color="C0", ls=":", lw=0.8,
               label=r"desired $\dot\lambda_d$")
     a.legend(loc="lower right", fontsize=8)
@@ -343,34 +306,47 @@ def fig11(case: CaseStudy) -> Figure:
     return fig
 
 
+def _runs(values: np.ndarray, unit: str) -> str:
+    """``"joints 1-4: 2.175, 5-6: 2.61 rad/s"``: equal neighbours grouped."""
+    groups: list[list] = []
+    for j, v in enumerate(values):
+        if groups and groups[-1][2] == v:
+            groups[-1][1] = j
+        else:
+            groups.append([j, j, v])
+    return "joints " + ", ".join(f"{a + 1}" + (f"-{b + 1}" if b > a else "") + f": {v:g}"
+                                 for a, b, v in groups) + f" {unit}"
+
+
 # ----------------------------------------------------------------------------- Fig. 12
 def fig12(case: CaseStudy) -> Figure:
     """Fig. 12: the SAA constraints after the initial phase: (a) e_p = p*_ref − p, (b) ‖ṗ‖/ṗ_max
     (eq 11), (c) joint velocities q̇_1..q̇_5 with ±q̇_max (eq 12)."""
     s, t = case.signals, case.t
     e = s["p_star"] - s["p"]
-    fig, (a, b, c) = _stack(3)
+    fig, (a, b, c) = stack(3)
     for ax in (a, b, c):
-        _shade_initial(ax, case, label=ax is a)
+        shade_initial(ax, case, label=ax is a)
     for j in range(3):
-        a.plot(t, e[:, j], ls=_STYLES[j], lw=1.0, color="k", label=f"$e_{{{_XYZ[j]}}}$")
+        a.plot(t, e[:, j], ls=STYLES[j], lw=1.0, color="k", label=f"$e_{{{_XYZ[j]}}}$")
     a.set_ylabel(r"$e_p$ [m]")
-    a.legend(loc="upper right", fontsize=8)
-    _panel(a, "a", "workspace position errors")
+    legend_outside(a)
+    panel(a, "a", "workspace position errors")
     b.plot(t, s["speed_ratio"], color="k", lw=0.9, label=r"$\|\dot p\| / \dot p_{max}$")
     b.axhline(1.0, color="C3", ls="--", lw=0.8, label="limit 1")
     b.set_ylabel(r"$\|\dot p\|/\dot p_{max}$ [-]")
-    b.legend(loc="upper right", fontsize=8)
-    _panel(b, "b", "normalised workspace speed")
+    legend_outside(b)
+    panel(b, "b", "normalised workspace speed")
     qd = s["qd"]
     for j in range(qd.shape[1]):
-        c.plot(t, qd[:, j], lw=0.9, ls=_STYLES[j % 3], label=rf"$\dot q_{j + 1}$")
+        c.plot(t, qd[:, j], lw=0.9, ls=STYLES[j % 3], color=f"C{j}", label=rf"$\dot q_{j + 1}$")
     qmax = case.qdot_max
-    for v in (float(qmax.max()), -float(qmax.max())):
-        c.axhline(v, color="C3", ls="--", lw=0.8)
+    limits_per_component(c, qmax, [f"C{j}" for j in range(qd.shape[1])],
+                         rf"$\pm\dot q_{{max}}$ = {float(qmax[0]):g} rad/s",
+                         r"$\pm\dot q_{max,i}$ in joint i's colour:" + "\n" + _runs(qmax, "rad/s"))
     c.set_ylabel(r"$\dot q$ [rad/s]")
-    c.legend(loc="upper right", fontsize=8, ncol=5)
-    _panel(c, "c", r"joint velocities (limits $\pm\dot q_{max}$)")
+    legend_outside(c)
+    panel(c, "c", r"joint velocities (limits $\pm\dot q_{max}$)")
     fig.suptitle("Fig. 12: SAA constraints after the initial error correction phase (spray off)",
                  fontsize=10)
     return fig
@@ -383,26 +359,48 @@ FIGURES: dict[str, Callable[[CaseStudy], Figure]] = {
 }
 
 
-def write_all(case: CaseStudy, out_dir: str | Path, dpi: int = DPI,
-              jobs: int | None = 1) -> dict[str, Path]:
-    """Write ``fig05.png`` ... ``fig12.png`` into ``out_dir`` (created if needed), over
+def check_figure_options(fmt: str, dpi: float) -> None:
+    """Refuse a format other than `FORMATS` or a dpi outside [10, 2400] (a `ValueError`
+    naming it): ``smcosim run`` asks before the run."""
+    if fmt not in FORMATS:
+        raise ValueError(f"figure format {fmt!r}: choose one of {FORMATS}")
+    if not (isinstance(dpi, (int, float)) and np.isfinite(dpi) and 10 <= dpi <= 2400):
+        raise ValueError(f"figure dpi {dpi!r}: must be a number in [10, 2400]")
+
+
+def write_all(case: CaseStudy, out_dir: str | Path, dpi: float = DPI,
+              fmt: str = "png", jobs: int | None = 1) -> dict[str, Path]:
+    """Write ``fig05.<fmt>`` ... ``fig12.<fmt>`` into ``out_dir`` (created if needed), over
     ``jobs`` processes (`diagrams.forked.run_forked`; None: one per core).
+
+    Parameters
+    ----------
+    fmt : {"png", "svg", "pdf"}
+        The file format; ``dpi`` is the resolution of a PNG (and of the raster parts of a
+        vector figure).
 
     Returns
     -------
     dict[str, Path]
         ``{"fig05": path, ...}``.
     """
+    check_figure_options(fmt, dpi)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    paths = {key: out / f"{key}.png" for key in FIGURES}
-    run_forked(figure_tasks(case, paths, dpi), jobs)
+    paths = figure_paths(out, fmt)
+    run_forked(figure_tasks(case, paths, dpi, fmt), jobs)
     return paths
 
 
-def figure_tasks(case: CaseStudy, paths: dict[str, Path], dpi: int = DPI
-                 ) -> list[Callable[[], None]]:
-    """One task per figure: draw it and save it as ``paths[key]`` (for `run_forked`)."""
+def figure_paths(out: Path, fmt: str = "png") -> dict[str, Path]:
+    """``{"fig05": out / "fig05.<fmt>", ...}``: where `write_all` puts each figure."""
+    return {key: out / f"{key}.{fmt}" for key in FIGURES}
+
+
+def figure_tasks(case: CaseStudy, paths: dict[str, Path], dpi: float = DPI,
+                 fmt: str = "png") -> list[Callable[[], None]]:
+    """One task per figure: draw it and save it as ``paths[key]`` in ``fmt`` (for
+    `run_forked`)."""
     def task(key: str) -> Callable[[], None]:
-        return lambda: FIGURES[key](case).savefig(paths[key], dpi=dpi)
+        return lambda: FIGURES[key](case).savefig(paths[key], dpi=dpi, format=fmt)
     return [task(key) for key in paths]

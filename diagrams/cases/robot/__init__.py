@@ -72,14 +72,16 @@ def run_robot(urdf: str | Path, task: str | Path | TaskSpec, *, plant: Any = "na
 
 def run_and_write_robot(urdf: str | Path, task: str | Path | TaskSpec, out: Path,
                         plant: Any = "native", integrator: str = "rk4",
-                        progress: bool | None = None, **kwargs: Any) -> str:
+                        progress: bool | None = None, figures: dict[str, Any] | None = None,
+                        **kwargs: Any) -> str:
     """``smcosim run --robot URDF --task TOML``: `run_robot`, then the outputs into ``out``
-    (`diagrams.fig1.case.write_and_report`); returns the report for stdout."""
+    (`diagrams.fig1.case.write_and_report`; ``figures``: the figures' ``fmt`` and ``dpi``);
+    returns the report for stdout."""
     t0 = time.perf_counter()
     case = run_robot(urdf, task, plant=plant, integrator=integrator, progress=progress,
                      **kwargs)
     Path(out).mkdir(parents=True, exist_ok=True)
-    return write_and_report(case, Path(out), plant, time.perf_counter() - t0)
+    return write_and_report(case, Path(out), plant, time.perf_counter() - t0, figures)
 
 
 def robot_case(name: str, urdf: str | Path, task: str | Path, summary: str = "",

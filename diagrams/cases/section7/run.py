@@ -19,9 +19,11 @@ __all__ = ["run", "write_outputs"]
 
 
 def run(out: Path, plant: Any = "native", integrator: str = "rk4",
-        progress: bool | None = None, mode: str = "auto") -> str:
+        progress: bool | None = None, mode: str = "auto",
+        figures: dict[str, Any] | None = None) -> str:
     """Run the case study (``mode``: `run_case_study`'s), write its outputs into ``out`` and
-    return the report for stdout."""
+    return the report for stdout (``figures``: `diagrams.fig1.figures.write_all`'s ``fmt``
+    and ``dpi``)."""
     t0 = time.perf_counter()
     case = run_case_study(plant=plant, progress=progress, integrator=integrator, mode=mode)
-    return write_and_report(case, out, plant, time.perf_counter() - t0)
+    return write_and_report(case, out, plant, time.perf_counter() - t0, figures)
