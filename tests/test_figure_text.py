@@ -10,7 +10,7 @@ import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 
 import diagrams.fig1.figures as F
-from diagrams.fig1.panels import limits_per_component, max_phi_label
+from diagrams.fig1.panels import limits_per_component, max_phi_label, numbered
 
 
 @pytest.fixture(scope="module")
@@ -72,23 +72,39 @@ def test_fig6_joints_in_colours_and_the_spike_annotated_with_an_inset(case):
     after = t > 0.02 * t[-1]
     assert low <= tau[after, :3].min() and high >= tau[after, :3].max()  # the rest all shown
     assert not b.child_axes  # τ4-τ6 have no spike: nothing clipped there
+    renderer = _drawn(fig)
+    box = inset.get_tightbbox(renderer)  # with its title and tick labels
+    for line in a.get_lines():  # no point after the spike is under the inset
+        xy = a.transData.transform(np.column_stack([line.get_xdata(), line.get_ydata()]))
+        under = ((xy[:, 0] >= box.x0) & (xy[:, 0] <= box.x1) & (xy[:, 1] >= box.y0)
+                 & (xy[:, 1] <= box.y1))
+        assert not under[np.asarray(line.get_xdata()) > 0.02 * t[-1]].any(), line.get_label()
 
 
 def test_fig12_draws_each_joints_own_limit_when_they_differ():
     from matplotlib.figure import Figure
 
     ax = Figure().subplots()
-    limit = np.array([2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61])  # the Panda's
-    limits_per_component(ax, limit, [f"C{j}" for j in range(7)], "same", "each")
+    limit = np.array([2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 1.31])
+    t = np.linspace(0.0, 1.0, 11)
+    values = np.zeros((11, 7))
+    values[3:5, 6] = 1.5  # joint 7 above its own 1.31, under the others' limits
+    values[8, 0] = -2.2  # joint 1 below -2.175
+    colours = [f"C{j}" for j in range(7)]
+    limits_per_component(ax, limit, colours, "same", "±{value:g}: joints {which}", t, values,
+                         "{which} over")
     pairs = [ln for ln in ax.get_lines() if len(ln.get_xdata()) == 2]
-    assert sorted(round(ln.get_ydata()[0], 3) for ln in pairs) == sorted(
-        round(s * v, 3) for v in limit for s in (1, -1))
-    for j, v in enumerate(limit):  # each joint's limit in that joint's colour
-        mine = [ln for ln in pairs if ln.get_color() == f"C{j}"]
-        assert sorted(ln.get_ydata()[0] for ln in mine) == [-v, v]
-    labelled = [ln.get_label() for ln in ax.get_lines() if not ln.get_label().startswith("_")]
-    assert labelled == ["each"]
-    assert F._runs(limit, "rad/s") == "joints 1-4: 2.175, 5-7: 2.61 rad/s"
+    assert sorted(round(ln.get_ydata()[0], 3) for ln in pairs) == [
+        -2.61, -2.175, -1.31, 1.31, 2.175, 2.61]  # one pair per distinct limit
+    labels = {ln.get_label(): ln for ln in ax.get_lines()}
+    assert labels["±2.175: joints 1-4"].get_color() == "0.35"  # shared: grey
+    assert labels["±2.61: joints 5-6"].get_color() == "0.35"
+    assert labels["±1.31: joints 7"].get_color() == "C6"  # one joint's own: its colour
+    over7, over1 = labels["7 over"], labels["1 over"]
+    assert over7.get_color() == "C6" and over1.get_color() == "C0"
+    np.testing.assert_array_equal(np.isfinite(over7.get_ydata()), np.abs(values[:, 6]) > 1.31)
+    np.testing.assert_array_equal(np.isfinite(over1.get_ydata()), np.abs(values[:, 0]) > 2.175)
+    assert not [k for k in labels if k.endswith("over") and k not in ("7 over", "1 over")]
 
 
 def test_fig12_one_pair_of_limits_when_the_joints_share_it(case):
@@ -98,6 +114,13 @@ def test_fig12_one_pair_of_limits_when_the_joints_share_it(case):
     dashed = [ln for ln in c.get_lines() if ln.get_linestyle() == "--"
               and len(ln.get_xdata()) == 2 and ln.get_color() == "C3"]
     assert sorted(ln.get_ydata()[0] for ln in dashed) == [-qmax[0], qmax[0]]
+    assert not [ln for ln in c.get_lines() if ln.get_label().endswith("above its own limit")]
+
+
+def test_numbered_joins_runs():
+    assert numbered([0, 1, 2, 3]) == "1-4"
+    assert numbered([4, 6]) == "5, 7"
+    assert numbered([5]) == "6"
 
 
 def test_fig8_plane_labels_are_off_the_data(case):

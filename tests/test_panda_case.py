@@ -112,6 +112,23 @@ def test_figures_draw_the_panda_end_points(case):
     np.testing.assert_array_equal(robot[0].get_data_3d()[1], ends[0, 1])
 
 
+def test_fig12c_draws_each_panda_joints_own_speed_limit(case):
+    from diagrams.fig1.figures import fig12
+
+    c = fig12(case).axes[2]
+    qmax, qd = case.qdot_max, case.signals["qd"]
+    assert sorted(set(qmax)) == [2.175, 2.61]  # the URDF limits of the six task joints
+    labels = {ln.get_label(): ln for ln in c.get_lines()}
+    for name, value in ((r"1-4", 2.175), (r"5-6", 2.61)):
+        line = labels[rf"$\pm\dot q_{{max}}$ = {value:g} rad/s: joints {name}"]
+        assert line.get_ydata()[0] == value
+    assert {round(ln.get_ydata()[0], 3) for ln in c.get_lines() if len(ln.get_xdata()) == 2
+            } == {-2.61, -2.175, 2.175, 2.61}
+    over = {k for k in labels if k.endswith("above its own limit")}
+    exceeding = np.flatnonzero((np.abs(qd) > qmax).any(axis=0))
+    assert over == {rf"$\dot q_{j + 1}$ above its own limit" for j in exceeding}
+
+
 def test_cli_runs_the_panda_case(case, tmp_path):
     from diagrams.cli import main
 

@@ -306,18 +306,6 @@ def fig11(case: CaseStudy) -> Figure:
     return fig
 
 
-def _runs(values: np.ndarray, unit: str) -> str:
-    """``"joints 1-4: 2.175, 5-6: 2.61 rad/s"``: equal neighbours grouped."""
-    groups: list[list] = []
-    for j, v in enumerate(values):
-        if groups and groups[-1][2] == v:
-            groups[-1][1] = j
-        else:
-            groups.append([j, j, v])
-    return "joints " + ", ".join(f"{a + 1}" + (f"-{b + 1}" if b > a else "") + f": {v:g}"
-                                 for a, b, v in groups) + f" {unit}"
-
-
 # ----------------------------------------------------------------------------- Fig. 12
 def fig12(case: CaseStudy) -> Figure:
     """Fig. 12: the SAA constraints after the initial phase: (a) e_p = p*_ref − p, (b) ‖ṗ‖/ṗ_max
@@ -343,7 +331,8 @@ def fig12(case: CaseStudy) -> Figure:
     qmax = case.qdot_max
     limits_per_component(c, qmax, [f"C{j}" for j in range(qd.shape[1])],
                          rf"$\pm\dot q_{{max}}$ = {float(qmax[0]):g} rad/s",
-                         r"$\pm\dot q_{max,i}$ in joint i's colour:" + "\n" + _runs(qmax, "rad/s"))
+                         r"$\pm\dot q_{{max}}$ = {value:g} rad/s: joints {which}", t, qd,
+                         r"$\dot q_{which}$ above its own limit")
     c.set_ylabel(r"$\dot q$ [rad/s]")
     legend_outside(c)
     panel(c, "c", r"joint velocities (limits $\pm\dot q_{max}$)")

@@ -102,7 +102,10 @@ def spike_inset(ax: Axes, t: np.ndarray, y: np.ndarray, names: Sequence[str], un
         return None
     lo, hi = float(y[~start].min()), float(y[~start].max())
     span = hi - lo
-    ax.set_ylim(lo - 0.45 * span, hi + 0.9 * span)  # headroom for the notes and the inset
+    floor = lo - 0.45 * span  # room for the note at the bottom edge
+    # the rest of the run in the lower 54 % of the axis: the inset (from 62 %, its tick
+    # labels hanging below that) and the top note sit above every point after the spike
+    ax.set_ylim(floor, floor + (hi - floor) / 0.54)
     bottom, top = ax.get_ylim()
     for up in (True, False):  # one note per edge, naming every line that leaves it
         off = []
@@ -117,7 +120,7 @@ def spike_inset(ax: Axes, t: np.ndarray, y: np.ndarray, names: Sequence[str], un
                     xy=(t[off[0][0]], top if up else bottom), xytext=(8, -12 if up else 12),
                     textcoords="offset points", fontsize=8, va="top" if up else "bottom",
                     arrowprops={"arrowstyle": "->", "lw": 0.8})
-    inset = ax.inset_axes((0.55, 0.6, 0.4, 0.36))
+    inset = ax.inset_axes((0.55, 0.62, 0.4, 0.34))
     for line in ax.get_lines():
         xd, yd = np.asarray(line.get_xdata()), np.asarray(line.get_ydata())
         keep = xd <= t[0] + head * (t[-1] - t[0])
@@ -128,18 +131,54 @@ def spike_inset(ax: Axes, t: np.ndarray, y: np.ndarray, names: Sequence[str], un
     return inset
 
 
+def joint_groups(limit: np.ndarray) -> list[tuple[float, list[int]]]:
+    """``[(value, [j, ...]), ...]``: the components sharing each distinct limit value, in the
+    order the values first appear (0-based indices)."""
+    groups: dict[float, list[int]] = {}
+    for j, v in enumerate(np.asarray(limit, dtype=float)):
+        groups.setdefault(float(v), []).append(j)
+    return list(groups.items())
+
+
+def numbered(indices: Sequence[int]) -> str:
+    """``"1-4"``, ``"5, 7"``, ``"6"``: 0-based indices as 1-based numbers, runs joined."""
+    runs: list[list[int]] = []
+    for j in indices:
+        if runs and runs[-1][1] == j - 1:
+            runs[-1][1] = j
+        else:
+            runs.append([j, j])
+    return ", ".join(f"{a + 1}" + (f"-{b + 1}" if b > a else "") for a, b in runs)
+
+
 def limits_per_component(ax: Axes, limit: np.ndarray, colours: Sequence[str], same: str,
-                         differ: str) -> None:
-    """±limit lines: one red pair (legend ``same``) when every component has the same limit,
-    else one pair per component in its line's colour, so one sees which component crosses
-    its own limit (one legend entry, ``differ``, for them all)."""
+                         differ: str, t: np.ndarray | None = None,
+                         values: np.ndarray | None = None, over: str = "{which} over") -> None:
+    """±limit lines: one red pair (legend ``same``) when every component has the same limit;
+    else one pair per distinct value, labelled with the components it holds for (``differ``
+    formatted with ``value`` and ``which``, their 1-based numbers: "±q̇_max = 2.61 rad/s:
+    joints 5-6"), in the component's colour when only one has it, in grey dashes of their
+    own when several share it. Given the samples ``values`` (one column per component) at
+    times ``t``, where a component exceeds its own limit is drawn over its line, thick in its
+    colour (legend ``over`` with ``which``), so one sees which component crosses its own
+    limit and not only someone else's."""
     limit = np.asarray(limit, dtype=float)
     if np.allclose(limit, limit[0]):
         for sign in (1.0, -1.0):
             ax.axhline(sign * limit[0], color="C3", ls="--", lw=0.8,
                        label=same if sign > 0 else None)
         return
-    for v, colour in zip(limit, colours, strict=True):
+    dashes = [(0, (4, 3)), (0, (1, 2)), (0, (6, 2, 1, 2)), (0, (2, 2))]
+    for k, (v, joints) in enumerate(joint_groups(limit)):
+        colour = colours[joints[0]] if len(joints) == 1 else "0.35"
         for sign in (1.0, -1.0):
-            ax.axhline(sign * v, color=colour, ls=(0, (4, 3)), lw=0.7)
-    ax.plot([], [], color="0.3", ls=(0, (4, 3)), lw=0.7, label=differ)
+            ax.axhline(sign * v, color=colour, ls=dashes[k % len(dashes)], lw=0.8,
+                       label=differ.format(value=v, which=numbered(joints)) if sign > 0
+                       else None)
+    if values is None or t is None:
+        return
+    above = np.abs(values) > limit
+    for j in np.flatnonzero(above.any(axis=0)):
+        ax.plot(t, np.where(above[:, j], values[:, j], np.nan), color=colours[j], lw=2.6,
+                alpha=0.6, solid_capstyle="butt",
+                label=over.format(which=numbered([j])))
