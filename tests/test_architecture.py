@@ -18,6 +18,7 @@ simulator's type takes the `diagrams.plan.Plan` or `diagrams.context.Context` in
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -256,6 +257,45 @@ def test_the_simulators_modules_import_each_other_without_a_cycle():
 #: The rooms of docs/architecture.md, most specific first (a module is in the first that
 #: prefixes its name). ``blocks`` is the framework core (core, checks, cache, compiled,
 #: symbolic) and the package facade that re-exports the library.
+TEST_MODULE = re.compile(r"^(tests\.)?(faults\.)?(test_\w+|conftest)(\.|$)")
+CODE_IMPORT = re.compile(r"^\s*(?:from|import)\s+([\w.]+)", re.M)  # a child's code
+TEST_MODULE_STRING = re.compile(r"^tests\.(faults\.)?(test_\w+|conftest)(\.\w+)*(:\w+)?$")
+
+
+def imported_test_modules(path: Path) -> list[str]:
+    """The test modules and conftests ``path`` imports (``import``/``from``, relative, in a
+    child's code in a string) or names in a string alone (``--diagram tests.test_x:f``)."""
+    found = []
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        names = []
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            names = [node.module or ""] + ([a.name for a in node.names] if node.level else [])
+        elif isinstance(node, ast.Constant) and isinstance(node.value, str):
+            names = [node.value] if TEST_MODULE_STRING.match(node.value) else \
+                CODE_IMPORT.findall(node.value)
+        found += [n for n in names if TEST_MODULE.match(n) or TEST_MODULE_STRING.match(n)]
+    return found
+
+
+def test_the_test_import_check_sees_a_test_module_imported(tmp_path):
+    src = tmp_path / "test_m.py"
+    code = ("from TEST_linear import _pd_loop\nimport CONFtest\nfrom . import TEST_x\n"
+            "from helpers.reference import H\nargs = ['--diagram', 'tests.TEST_y:f']\n"
+            "CHILD = 'import os\\nfrom TEST_z import f'\n")
+    src.write_text(code.replace("TEST", "test").replace("CONF", "conf"))  # (not in this file)
+    assert sorted(imported_test_modules(src)) == ["conftest", "test_linear", "test_x", "test_z",
+                                                  "tests.TEST_y:f".lower()]
+
+
+def test_no_test_module_imports_another_test_module_or_a_conftest():
+    """Tests share helpers through the `helpers` package (tests/helpers/) or fixtures."""
+    bad = {str(p.relative_to(ROOT)): imported_test_modules(p)
+           for p in sorted((ROOT / "tests").rglob("*.py"))}
+    assert {k: v for k, v in bad.items() if v} == {}
+
+
 ROOMS = ("diagrams.cases.section7", "diagrams.cases.panda", "diagrams.cases.robot",
          "diagrams.cases", "diagrams.fig1",
          "diagrams.cli", "diagrams.compiled", "diagrams.export", "diagrams.ssp",

@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from numpy_puma import dh_pdot, dh_points
-from summary_tolerance import assert_same_summary
+from helpers.numpy_puma import dh_pdot, dh_points
+from helpers.summary_tolerance import assert_same_summary
 
 from diagrams.cases.section7.case_study import run_case_study
 
@@ -136,7 +136,7 @@ def _without_exact(summary: dict) -> dict:
 
 def test_summary_equals_the_reference(cli_out):
     """Every number of summary.json against the reference, to the tolerances of
-    tests/summary_tolerance.py (tick counts equal, times to the tick, values to 1e-9)."""
+    tests/helpers/summary_tolerance.py (tick counts equal, times to the tick, values to 1e-9)."""
     _, s = cli_out
     assert_same_summary(_without_wall_time(s), _without_wall_time(json.loads(
         REFERENCE.read_text())))

@@ -16,6 +16,7 @@ from pathlib import Path
 import control
 import numpy as np
 import pytest
+from helpers.logs import same_logs
 
 from blocks import (
     ODE,
@@ -50,15 +51,6 @@ def _bench_core():
     return mod
 
 
-def _same_logs(a, b, tol):
-    assert a.names == b.names
-    for n in a.names:
-        assert a[n].shape == b[n].shape, n
-        assert np.array_equal(a.time(n), b.time(n)), n
-        scale = max(1.0, float(np.abs(a[n]).max()))
-        assert np.abs(a[n] - b[n]).max() <= tol * scale, n
-
-
 def test_reference_loop_equals_exact_zoh_and_interpreted(exact10):
     ref = _bench_core().reference_diagram
     rc = CompiledSimulator(ref(0), progress=False).run(10.0)
@@ -69,7 +61,7 @@ def test_reference_loop_equals_exact_zoh_and_interpreted(exact10):
     assert np.abs(u - exact10["u"]).max() < 1e-9
     assert np.abs(x[:, 0]).max() > 0.9  # a real trajectory, not zeros
     ri = Simulator(ref(0), progress=False).run(10.0)
-    _same_logs(rc, ri, 1e-12)
+    same_logs(rc, ri, 1e-12)
     assert rc.metadata["ticks"] == ri.metadata["ticks"] == 20001
     assert rc.metadata["t_final"] == ri.metadata["t_final"] == 10.0
     assert rc.metadata["mode"] == "compiled"
@@ -124,7 +116,7 @@ def test_every_generic_block_compiled_equals_interpreted():
     d = every_block_diagram()
     ri = Simulator(d, progress=False).run(0.5)
     rc = CompiledSimulator(every_block_diagram(), progress=False, chunk_ticks=64).run(0.5)
-    _same_logs(rc, ri, 1e-12)
+    same_logs(rc, ri, 1e-12)
     assert len(np.unique(ri["relay.y"])) == 2  # the relay switched: both branches ran
     assert np.abs(ri["sat.y"]).max() == 1.0  # the saturation was hit
 
@@ -139,7 +131,7 @@ def test_until_cuts_at_the_same_tick(traceable):
     assert ri.metadata["stop_reason"] == rc.metadata["stop_reason"] == "until sensor.y"
     assert rc.metadata["ticks"] == ri.metadata["ticks"]
     assert 1000 < rc.metadata["ticks"] < 20001  # stops inside a chunk, not at its end
-    _same_logs(rc, ri, 1e-12)
+    same_logs(rc, ri, 1e-12)
     short = sim.run(0.0123)  # t_end inside a chunk: cut at the last tick <= t_end
     assert short.metadata["ticks"] == 25 and len(short["ctrl.u"]) == 25
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from test_compiled import _same_logs
+from helpers.logs import same_logs
 
 from blocks import (
     ODE,
@@ -109,7 +109,7 @@ def runs():
 def test_library_blocks_compiled_equal_interpreted(runs):
     ri, rc = runs
     assert rc.metadata["ticks"] == ri.metadata["ticks"] == 1001
-    _same_logs(rc, ri, 1e-12)
+    same_logs(rc, ri, 1e-12)
 
 
 def test_pid_limits_and_anti_windup_were_exercised(runs):

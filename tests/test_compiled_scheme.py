@@ -7,7 +7,7 @@ import warnings
 
 import numpy as np
 import pytest
-from summary_tolerance import assert_same_summary
+from helpers.summary_tolerance import assert_same_summary
 
 from blocks import Constant, ZeroOrderHold
 from blocks.core import NotTraceableError
@@ -179,7 +179,7 @@ def _adaptive_symbolic_equals_numeric(adaptive, flat, res, law, picked):
 
 def test_section7_compiled_equals_interpreted(case):
     """The Section 7 run compiled: same ticks, every logged signal to 1e-9 relative, the same
-    summary to the tolerances of tests/summary_tolerance.py (t_finish, intervals, claims,
+    summary to the tolerances of tests/helpers/summary_tolerance.py (t_finish, intervals, claims,
     the torques of every joint: the smooth Coulomb law leaves no sign for the round-off of
     the held joint 6 to decide)."""
     from diagrams.cases.section7.case_study import run_case_study

@@ -8,7 +8,7 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
-from conftest import build_reference
+from helpers.reference import build_reference
 
 from blocks import (
     Constant,

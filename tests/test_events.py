@@ -7,27 +7,11 @@ import math
 
 import numpy as np
 import pytest
+from helpers.events import ball_impacts, impacts
 
 from blocks import ODE, BouncingBall, Constant, HysteresisRelay, TimeFunction
 from blocks.core import Block, Input, Output, StopSimulation
 from diagrams import Diagram, SimulationError, Simulator
-
-
-def ball_impacts(h0: float, v0: float, e: float, g: float, n: int) -> list[float]:
-    """The analytic impact times of the bouncing ball."""
-    v = math.sqrt(v0**2 + 2 * g * h0)
-    t = (v0 + v) / g
-    out = [t]
-    while len(out) < n:
-        v *= e
-        t += 2 * v / g
-        out.append(t)
-    return out
-
-
-def impacts(res, block: str = "ball") -> list[float]:
-    return [ev["t"] for ev in res.metadata["events"]
-            if ev["block"] == block and ev.get("directions") == [-1]]
 
 
 @pytest.mark.parametrize("integrator", ["rk4", "solve_ivp"])

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers.numpy_puma import dh_points
 from matplotlib.image import imread
-from numpy_puma import dh_points
 
 from diagrams.cases.section7 import doc_tables as T
 from diagrams.cases.section7.case_study import run_case_study

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from fmu_fixtures import with_model_description
 from fmu_fixtures.models import event_fmu
-from test_events import ball_impacts, impacts
+from helpers.events import ball_impacts, impacts
 
 from blocks import BouncingBall, Constant, TimeFunction
 from diagrams import Diagram, SimulationError, Simulator

@@ -15,29 +15,15 @@ import sys
 
 import numpy as np
 import pytest
+from helpers.fmu_diagrams import BASE, pd_controller
 
-from blocks import FunctionBlock, StateSpace, TimeFunction, UnitDelay, ZeroOrderHold
+from blocks import StateSpace, UnitDelay, ZeroOrderHold
 from diagrams import Diagram, Simulator
 from diagrams.cli import main
 from diagrams.export import export_fmu
 from fmus import FMUBlock
 
-STEP, BASE = 0.001, 0.0005
-
-
-def pd_controller() -> Diagram:
-    """Inputs x (position, speed), outputs u (the force) and r (the reference)."""
-    d = Diagram("pd")
-    d.add(sensor=ZeroOrderHold(2, period=0.005),
-          law=FunctionBlock(lambda t, xs, r: -20 * (xs[0] - r[0]) - 5 * xs[1],
-                            inputs={"xs": 2, "r": 1}, outputs={"u": 1}, period=BASE),
-          ref=TimeFunction(np.sin, period=BASE))
-    d.connect("sensor.y", "law.xs")
-    d.connect("ref.y", "law.r")
-    d.expose_input("x", "sensor.u")
-    d.expose_output("u", "law.u")
-    d.expose_output("r", "ref.y")
-    return d
+STEP = 0.001
 
 
 def _plant() -> StateSpace:
@@ -100,7 +86,7 @@ def test_model_description_has_the_ports(pd_fmu):
 
 def test_command_line_writes_the_same_fmu(pd_fmu, tmp_path, capsys):
     out = tmp_path / "cli.fmu"
-    assert main(["export-fmu", "--diagram", "tests.test_fmu_export:pd_controller",
+    assert main(["export-fmu", "--diagram", "tests.helpers.fmu_diagrams:pd_controller",
                  "--step", str(STEP), "--out", str(out)]) == 0
     assert f"wrote {out}" in capsys.readouterr().out
     assert out.read_bytes() == pd_fmu.read_bytes()  # the same cache entry
@@ -108,7 +94,7 @@ def test_command_line_writes_the_same_fmu(pd_fmu, tmp_path, capsys):
 
 def test_command_line_default_step_is_the_base_tick(tmp_path, capsys):
     out = tmp_path / "base.fmu"
-    assert main(["export-fmu", "--diagram", "tests.test_fmu_export:pd_controller",
+    assert main(["export-fmu", "--diagram", "tests.helpers.fmu_diagrams:pd_controller",
                  "--out", str(out)]) == 0
     from fmpy import read_model_description
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from libcosim_loop import libcosim_run
+from helpers.libcosim_loop import libcosim_run
 
 from blocks.robot.plant import RobotPlant
 from diagrams import Simulator

@@ -20,7 +20,7 @@ import warnings
 
 import numpy as np
 import pytest
-from libcosim_loop import libcosim_run
+from helpers.libcosim_loop import libcosim_run
 
 from diagrams import Simulator
 from diagrams.cases.section7 import Section7Params, build_section7

@@ -8,7 +8,7 @@ from fractions import Fraction
 import matplotlib
 import numpy as np
 import pytest
-from conftest import build_reference, exact_reference
+from helpers.reference import build_reference, exact_reference
 
 from diagrams import DiagramError, Results, Simulator
 

@@ -1,9 +1,10 @@
 """The Section 7 summary does not depend on round-off: the case study compiled with the C built
 a second way (-O1, x87 arithmetic with 80-bit intermediates) and NumPy's OpenBLAS forced to
 another kernel (Prescott), and compiled as usual with OPENBLAS_CORETYPE unset, gives the
-reference summary to the tolerances of tests/summary_tolerance.py (docs/choices.md, "Comparing
-summaries"). Each run is a fresh process (the kernel is chosen when NumPy loads); only the
-first needs a compilation (~15 s on an idle core), the default build is the suite's own.
+reference summary to the tolerances of tests/helpers/summary_tolerance.py (docs/choices.md,
+"Comparing summaries"). Each run is a fresh process (the kernel is chosen when NumPy loads);
+only the first needs a compilation (~15 s on an idle core), the default build is the suite's
+own.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from summary_tolerance import assert_same_summary
+from helpers.summary_tolerance import assert_same_summary
 
 from blocks.compiled import c_compiler
 
@@ -43,8 +44,9 @@ def _summary_in_child(tmp_path: Path, env_changes: dict[str, str | None]) -> dic
         env.pop(key, None) if value is None else env.__setitem__(key, value)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT), env.get("PYTHONPATH")) if p)
     out = tmp_path / "summary.json"
-    done = subprocess.run([sys.executable, str(Path(__file__).parent / "section7_summary_run.py"),
-                           str(out)], env=env, capture_output=True, text=True, timeout=900)
+    child = Path(__file__).parent / "helpers" / "section7_summary_run.py"
+    done = subprocess.run([sys.executable, str(child), str(out)], env=env, capture_output=True,
+                          text=True, timeout=900)
     assert done.returncode == 0, done.stderr[-3000:]
     return json.loads(out.read_text())
 

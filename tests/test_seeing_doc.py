@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from seeing import drawn_from
+from helpers.seeing import drawn_from
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 PAGE = DOCS / "seeing.md"

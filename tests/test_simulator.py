@@ -9,7 +9,7 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
-from conftest import build_reference, exact_reference
+from helpers.reference import build_reference, exact_reference
 
 from blocks import (
     ODE,

@@ -9,7 +9,7 @@ import warnings
 
 import numpy as np
 import pytest
-from conftest import build_reference
+from helpers.reference import build_reference
 
 from blocks import (
     ODE,

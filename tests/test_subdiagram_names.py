@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import build_reference
+from helpers.reference import build_reference
 
 from blocks import Constant, FunctionBlock, Gain, Sum
 from diagrams import (

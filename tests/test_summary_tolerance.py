@@ -1,4 +1,4 @@
-"""The summary comparison of tests/summary_tolerance.py is tight enough to catch a real
+"""The summary comparison of tests/helpers/summary_tolerance.py is tight enough to catch a real
 change, and the two reference summaries are what they say."""
 
 from __future__ import annotations
@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from summary_tolerance import differences, number_kind
+from helpers.summary_tolerance import differences, number_kind
 
 DATA = Path(__file__).parent / "data"
 REFERENCE = DATA / "section7_summary.json"

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import sigint_default
+from helpers.processes import sigint_default
 
 from diagrams.sweep import SpecError, SweepProgress, SweepSpec, read_table, run_sweep
 from diagrams.sweep.demo import PDLoop

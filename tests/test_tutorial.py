@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 import scipy.signal
-from seeing import drawn_from
+from helpers.seeing import drawn_from
 
 PAGE = Path(__file__).resolve().parents[1] / "docs" / "tutorial.md"
 

@@ -14,25 +14,12 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 import pytest
+from helpers.casadi_functions import X, big_function
 
 from blocks import cache, compiled
 from diagrams.results import Results
 
 ROOT = Path(__file__).resolve().parents[2]
-
-
-def big_function(name: str = "big_fn") -> ca.Function:
-    """A function with more than `JIT_MIN_INSTRUCTIONS` instructions: y = sum of sin/cos terms."""
-    x = ca.SX.sym("x", 3)
-    y = x
-    for k in range(60):
-        y = ca.sin(y + k) * ca.cos(y * 0.5) + x
-    fn = ca.Function(name, [x], [y])
-    assert fn.n_instructions() >= compiled.JIT_MIN_INSTRUCTIONS
-    return fn
-
-
-X = np.array([0.1, -0.2, 0.3])
 
 
 @pytest.fixture
@@ -184,8 +171,8 @@ def test_builder_that_writes_nothing_is_refused(tmp_path):
 SCRIPT = """
 import warnings, numpy as np, casadi as ca, sys
 sys.path.insert(0, {root!r})
-sys.path.insert(0, {here!r})
-from test_cache_faults import big_function, X
+sys.path.insert(0, {helpers!r})
+from helpers.casadi_functions import big_function, X
 from blocks.compiled import CompiledFunction
 fn = big_function({name!r})
 f = CompiledFunction(fn)
@@ -200,7 +187,7 @@ def test_damaged_shared_library_does_not_crash_a_new_process(fresh, how):
     name = f"proc_{how}"
     so = entry_of(big_function(name))
     damage(so, how)
-    code = SCRIPT.format(root=str(ROOT), here=str(Path(__file__).parent), name=name)
+    code = SCRIPT.format(root=str(ROOT), helpers=str(ROOT / "tests"), name=name)
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           env=dict(os.environ, SMCOSIM_CACHE=str(fresh)), timeout=120)
     assert done.returncode == 0, done.stderr

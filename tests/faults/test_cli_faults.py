@@ -14,7 +14,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import build_reference, leftovers, one_line, sigint_default
+from helpers.processes import leftovers, one_line, sigint_default
+from helpers.reference import build_reference
 
 import diagrams.cases.section7.run as section7_run
 from diagrams import SimulationError, Simulator
@@ -185,7 +186,7 @@ def test_build_fmu_bad_out_is_one_named_line(tmp_path, capsys, out, words):
 
 def test_export_fmu_refuses_a_bad_step_or_diagram_in_one_line(tmp_path, capsys):
     base = ["export-fmu", "--out", str(tmp_path / "x.fmu")]
-    assert main([*base, "--diagram", "tests.test_fmu_export:pd_controller",
+    assert main([*base, "--diagram", "tests.helpers.fmu_diagrams:pd_controller",
                  "--step", "0.00075"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("smcosim export-fmu: FMUExportError: ") and err.count("\n") == 1
@@ -193,6 +194,6 @@ def test_export_fmu_refuses_a_bad_step_or_diagram_in_one_line(tmp_path, capsys):
     assert main([*base, "--diagram", "no_such_module:thing"]) == 2
     err = capsys.readouterr().err
     assert "--diagram 'no_such_module:thing'" in err and err.count("\n") == 1
-    assert main([*base, "--diagram", "tests.test_fmu_export"]) == 2
+    assert main([*base, "--diagram", "tests.helpers.fmu_diagrams"]) == 2
     assert "expected MODULE:ATTRIBUTE" in capsys.readouterr().err
     assert not (tmp_path / "x.fmu").exists()

@@ -11,7 +11,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import build_reference, leftovers, one_line
+from helpers.processes import leftovers, one_line
+from helpers.reference import build_reference
 
 import diagrams.cases.section7.run as section7_run
 import diagrams.outfolder as outfolder

@@ -8,7 +8,7 @@ import zipfile
 
 import numpy as np
 import pytest
-from conftest import build_reference
+from helpers.reference import build_reference
 
 from diagrams import Results, ResultsFormatError, Simulator
 from diagrams.results import FORMAT, FORMAT_VERSION

@@ -10,7 +10,8 @@ import warnings
 
 import numpy as np
 import pytest
-from conftest import build_reference, sigint_default
+from helpers.processes import sigint_default
+from helpers.reference import build_reference
 
 from blocks import ODE, Block, Constant, Gain, Input, Output, PeriodError
 from diagrams import (

@@ -2,7 +2,7 @@
 JSON: the child process of tests/test_roundoff.py, which sets the environment
 (``SMCOSIM_CFLAGS``, ``OPENBLAS_CORETYPE``, ``SMCOSIM_JIT``) before NumPy is imported.
 
-Usage: ``python tests/section7_summary_run.py OUT.json``
+Usage: ``python tests/helpers/section7_summary_run.py OUT.json``
 """
 
 from __future__ import annotations
