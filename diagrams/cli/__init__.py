@@ -108,8 +108,21 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _unblock_ctrl_c() -> None:
+    """Let Ctrl-C reach the command: a process inherits the signal mask of the thread that
+    started it, and a SIGINT blocked there would stay pending for the whole run (the run
+    would go on to its end as if Ctrl-C had never been pressed). A SIGINT ignored on purpose
+    (``nohup``, a shell's background job: Python then installs no handler) stays ignored."""
+    import signal
+
+    if hasattr(signal, "pthread_sigmask") and \
+            signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``smcosim`` console script; returns the exit status."""
+    _unblock_ctrl_c()
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv
     head = [a for a in argv[:2] if a != "--debug"][:1]

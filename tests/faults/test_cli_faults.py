@@ -14,7 +14,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers.processes import leftovers, one_line, sigint_default
+from helpers.processes import (
+    catches_sigint,
+    leftovers,
+    one_line,
+    sigint_blocked,
+    sigint_default,
+    signal_state,
+)
 from helpers.reference import build_reference
 
 import diagrams.cases.section7.run as section7_run
@@ -133,18 +140,20 @@ def test_a_finished_run_replaces_the_old_out_whole(monkeypatch, tmp_path, capsys
 
 
 # ----------------------------------------------------------------------------- Ctrl-C
-def test_sigint_mid_run_leaves_out_old_and_partial_results_where_stated(tmp_path):
+@pytest.mark.parametrize("started", [sigint_default, sigint_blocked],
+                         ids=["sigint-default", "sigint-blocked-by-the-parent"])
+def test_sigint_mid_run_leaves_out_old_and_partial_results_where_stated(tmp_path, started):
     """A real SIGINT to a real `smcosim run` once the simulation runs (its progress bar shows;
     interpreted, whose run lasts long enough to be interrupted; the compiled run's interrupt
-    is tests/test_run_modes.py's)."""
+    is tests/test_run_modes.py's); also when the command was started with SIGINT blocked (as
+    from a thread that blocks it: the command unblocks it)."""
     out = tmp_path / "out"
     out.mkdir()
     (out / "summary.json").write_text("old complete result")
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     proc = subprocess.Popen([sys.executable, "-m", "diagrams.cli", "run", "--out", str(out),
                              "--progress", "--mode", "interpreted"], cwd=ROOT, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            preexec_fn=sigint_default)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=started)
     seen = b""
     deadline = time.monotonic() + 240
     while b"t=" not in seen and time.monotonic() < deadline:  # the bar: "... t=   0.123 s"
@@ -154,10 +163,12 @@ def test_sigint_mid_run_leaves_out_old_and_partial_results_where_stated(tmp_path
         seen += chunk
     assert b"t=" in seen, seen.decode(errors="replace")
     time.sleep(0.5)
+    state = signal_state(proc.pid)  # what the child does with a SIGINT now
+    assert catches_sigint(state), state
     proc.send_signal(signal.SIGINT)
     rest_out, rest_err = proc.communicate(timeout=120)
     err = (seen + rest_err).decode(errors="replace")
-    assert proc.returncode == 130, err
+    assert proc.returncode == 130, f"{err}\nthe child's signal masks at the SIGINT: {state}"
     assert sorted(p.name for p in out.iterdir()) == ["summary.json"]
     assert (out / "summary.json").read_text() == "old complete result"
     assert leftovers(tmp_path) == [] and "Traceback" not in err
@@ -166,6 +177,34 @@ def test_sigint_mid_run_leaves_out_old_and_partial_results_where_stated(tmp_path
     res = Results.load(partial)
     t = res.time("robot.q")
     assert 0 < t[-1] < 9.8 and np.isfinite(res["robot.q"]).all()
+
+
+def test_the_sigint_check_sees_a_child_that_would_not_raise_keyboardinterrupt():
+    """`catches_sigint` on real children: Python's own handler is seen; a SIGINT blocked in
+    the forking thread (inherited by the child: it would stay pending for the whole run) or
+    ignored is not; `sigint_default` undoes both."""
+    def block() -> None:
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+
+    def block_then_default() -> None:
+        block()
+        sigint_default()
+
+    def ignore() -> None:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    ready = "import signal, sys, time; print(flush=True); time.sleep(60)"
+    seen = {}
+    for name, pre in (("default", sigint_default), ("blocked", block),
+                      ("blocked, then sigint_default", block_then_default), ("ignored", ignore)):
+        with subprocess.Popen([sys.executable, "-c", ready], stdout=subprocess.PIPE,
+                              preexec_fn=pre) as proc:
+            proc.stdout.readline()  # Python is up: its handlers are in place
+            seen[name] = catches_sigint(signal_state(proc.pid))
+            proc.kill()
+    assert seen == {"default": True, "blocked": False, "blocked, then sigint_default": True,
+                    "ignored": False}
+    assert signal_state(2**22 + 12345) == {}  # no such process
 
 
 # ----------------------------------------------------------------------------- build-fmu
