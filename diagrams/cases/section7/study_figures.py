@@ -9,12 +9,13 @@ figure shows, computed from the same table.
 
 from __future__ import annotations
 
+import json
 from typing import Any
 
 import numpy as np
 
-__all__ = ["GAIN_PANELS", "gain_study_figure", "gain_study_numbers", "robustness_figure",
-           "robustness_numbers", "run_study", "spec_path"]
+__all__ = ["GAIN_PANELS", "draw_gain_study", "gain_study_figure", "gain_study_numbers",
+           "robustness_figure", "robustness_numbers", "run_study", "spec_path"]
 
 #: Columns of the gain-study maps, with their titles.
 GAIN_PANELS = (
@@ -57,11 +58,17 @@ def gain_study_numbers(df: Any) -> dict[str, Any]:
 
 
 def gain_study_figure(df: Any) -> Any:
-    """The gain-study maps (one row per T_s), u+ bounds as dashed lines."""
+    """The gain-study maps (one row per T_s), u+ bounds of eqs (22)/(30) as dashed lines and
+    the exact bound as dotted ones (`draw_gain_study` of `gain_study_numbers`)."""
+    return draw_gain_study(gain_study_numbers(df))
+
+
+def draw_gain_study(nums: dict[str, Any]) -> Any:
+    """The gain-study figure drawn from its numbers (`gain_study_numbers`): each line and map
+    is a value of ``nums``."""
     import matplotlib.pyplot as plt
     from matplotlib.colors import LogNorm
 
-    nums = gain_study_numbers(df)
     rows = [k for k in nums if k.startswith("T_s=")]
     fig, axes = plt.subplots(len(rows), len(GAIN_PANELS), figsize=(4.2 * len(GAIN_PANELS),
                              3.6 * len(rows)), squeeze=False, constrained_layout=True)
@@ -147,7 +154,9 @@ def robustness_figure(df: Any) -> Any:
 def run_study(name: str, sweep_dir: Any, out_dir: Any, reduce: Any = None,
               workers: int | None = None) -> dict[str, Any]:
     """Run (or resume) a shipped study into ``sweep_dir``, draw its figure into
-    ``out_dir/sweep_<name>.png`` and return the numbers behind it.
+    ``out_dir/sweep_<name>.png`` and return the numbers behind it, also written to
+    ``out_dir/sweep_<name>.json`` with the table they come from (its grid and metric columns)
+    in ``out_dir/sweep_<name>.csv``.
 
     Parameters
     ----------
@@ -174,4 +183,9 @@ def run_study(name: str, sweep_dir: Any, out_dir: Any, reduce: Any = None,
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     figure(table).savefig(out / f"sweep_{name}.png", dpi=110)
-    return numbers(table)
+    nums = numbers(table)
+    (out / f"sweep_{name}.json").write_text(json.dumps(nums, indent=1, default=float) + "\n")
+    cols = ["point", "seed", "status", *spec.grid, *spec.metrics]
+    table[[c for c in cols if c in table]].to_csv(out / f"sweep_{name}.csv", index=False,
+                                                  float_format="%.17g")
+    return nums
