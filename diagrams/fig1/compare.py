@@ -40,7 +40,9 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import NonFiniteValueError
 from ..profile import time_blocks
+from ..simulator import Simulator
 from .analysis import held, sigma_along
 from .builder import Fig1Model
 from .variants import use_adaptive_gains, use_exact_adaptive_gains, use_qp
@@ -79,7 +81,9 @@ def run_variant(name: str, build: Callable[[], Fig1Model], analyse: Callable[...
 
     ``timed``: time every block (`diagrams.profile`; slows the run; interpreted runs only).
     ``mode``: `diagrams.compiled.choose_simulator`'s (``"auto"``: compiled when the variant
-    traces; the QP does not, and runs interpreted). ``options`` go to the variant's edit (e.g.
+    traces; the QP does not, and runs interpreted; a compiled run stopped by a non-finite u+
+    bound, more active constraints than its closed forms, runs again interpreted with a
+    `RuntimeWarning` kept in the record). ``options`` go to the variant's edit (e.g.
     ``margin`` of `use_adaptive_gains`, ``solver`` of `use_qp`). The run's warnings (e.g. the
     bound monitor's, or the interpreted fallback's) are kept in the record, not shown.
     """
@@ -95,9 +99,21 @@ def run_variant(name: str, build: Callable[[], Fig1Model], analyse: Callable[...
         chosen = choose_simulator(model.diagram, mode, progress=False, until=until)
         costs = time_blocks(chosen.sim) if timed and chosen.mode == "interpreted" else dict
         t0 = time.perf_counter()
-        res = chosen.sim.run(t_max, until=until)
+        try:
+            res, ran = chosen.sim.run(t_max, until=until), chosen.mode
+        except NonFiniteValueError as exc:
+            # more active constraints than the compiled u+ bound's closed forms
+            # (docs/compiled.md): in "auto" mode, the variant runs again interpreted
+            if not (mode == "auto" and chosen.mode == "compiled" and ".law.bound'" in str(exc)):
+                raise
+            warnings.warn(f"{exc}: more active constraints than the compiled u+ bound's closed "
+                          "forms; this variant ran interpreted", RuntimeWarning, stacklevel=2)
+            sim = Simulator(model.diagram, progress=False)
+            costs = time_blocks(sim) if timed else dict
+            t0 = time.perf_counter()
+            res, ran = sim.run(t_max, until=until), "interpreted"
         wall = time.perf_counter() - t0
-    res.metadata["mode"] = chosen.mode
+    res.metadata["mode"] = ran
     analysis = analyse(model, res)
     return VariantRun(name, model, analysis, wall, costs(), [str(w.message) for w in caught])
 
