@@ -158,3 +158,35 @@ def test_the_panda_case_takes_part_in_the_comparison():
         model = compare.VARIANTS[name](build())
         law = model.diagram.blocks["rrs"].blocks["law"]
         assert law.n == model.task.n and model.task.chain.n == 7
+
+
+def test_a_compiled_variant_stopped_by_a_non_finite_bound_runs_again_interpreted(monkeypatch):
+    """auto mode: more active constraints than the compiled u+ bound's closed forms stop a
+    compiled run (adaptive-exact on the Panda); the variant then runs interpreted and says so.
+    A forced mode, or another non-finite output, is raised."""
+    from diagrams.cases.section7 import comparison
+    from diagrams.compiled import choose
+    from diagrams.errors import NonFiniteValueError
+
+    class Stops:
+        def __init__(self, what: str) -> None:
+            self.what = what
+
+        def run(self, *args, **kwargs):
+            raise NonFiniteValueError(f"non-finite value in output '{self.what}' of block "
+                                      "'rrs.law' at t=0.1 s (compiled mode)", "rrs.law", 0.1)
+
+    build, analyse = comparison()
+    for what, mode, falls_back in (("rrs.law.bound", "auto", True),
+                                   ("rrs.law.bound", "compiled", False),
+                                   ("rrs.law.u", "auto", False)):
+        monkeypatch.setattr(choose, "choose_simulator", lambda d, m, what=what, **k: (
+            choose.Chosen(Stops(what), "compiled", None)))
+        if not falls_back:
+            with pytest.raises(NonFiniteValueError, match=what):
+                compare.run_variant("fixed", build, analyse, t_max=0.3, timed=False, mode=mode)
+            continue
+        run = compare.run_variant("fixed", build, analyse, t_max=0.3, timed=False, mode=mode)
+        assert run.analysis.results.metadata["mode"] == "interpreted"
+        assert run.analysis.results.time("robot.q")[-1] == pytest.approx(0.3)
+        assert any("this variant ran interpreted" in w for w in run.warnings)
