@@ -82,9 +82,12 @@ def test_adaptive_gains_chatter_less_and_track_within_10_percent(example):
 
 
 def test_gains_following_the_exact_bound(example, runs):
-    """adaptive-exact (docs/comparison.md): finishes, never below the exact bound, tracks
-    within 10% of the fixed gains with a lower total variation of q̇_d; the RRS constraints
-    are crossed by more than the fixed gains' (0) — the goal it misses, measured here."""
+    """adaptive-exact (docs/comparison.md) with its default margin: finishes, never below the
+    exact bound, tracks within 10% of the fixed gains with a lower total variation of q̇_d,
+    and crosses no constraint group by more than the fixed gains or the 1 mm band
+    (tests/test_adaptive_exact_margin.py checks the goals themselves)."""
+    from diagrams.fig1.variants import EXACT_MARGIN
+
     rec = example[1]["records"]
     fixed, ex = rec["fixed"], rec["adaptive-exact"]
     assert ex["finished"] is True
@@ -96,15 +99,14 @@ def test_gains_following_the_exact_bound(example, runs):
         assert lw.adaptive.ceiling is None and lw.adaptive.follow == "exact"
         active = (res[f"{law}.law.phi"] >= 0).any(axis=1)
         gain, exact = res[f"{law}.law.gain"][:, 0], res[f"{law}.law.exact_bound"][:, 0]
-        assert (gain[active] >= 1.2 * exact[active] - 1e-12).all()  # the 20% margin
+        assert (gain[active] >= (1 + EXACT_MARGIN) * exact[active] * (1 - 1e-12)).all()
     assert fixed["u_plus"]["rrs"]["exact_ticks_below"] == 20
     assert ex["chattering"]["qd_d_total_variation"] < fixed["chattering"]["qd_d_total_variation"]
     for k in ("max", "rms"):
         e_f, e_x = fixed["tracking_error_after"][k], ex["tracking_error_after"][k]
         assert abs(e_x - e_f) <= 0.10 * e_f
-    crossed = {k: v for k, v in ex["max_violation"].items() if k.startswith("C-space")}
-    assert max(crossed.values()) > 1e-3 and max(
-        v for k, v in fixed["max_violation"].items() if k.startswith("C-space")) == 0.0
+    for group, v in ex["max_violation"].items():
+        assert v <= max(fixed["max_violation"][group], 1e-3), group
 
 
 def test_violations_against_the_constraint_sets(runs):

@@ -29,13 +29,17 @@ from blocks.scheme.switching import AdaptiveGain
 from ..diagram import Diagram
 from .builder import Fig1Model
 
-__all__ = ["use_adaptive_gains", "use_exact_adaptive_gains", "use_qp", "qp_conditioning",
-           "qp_supervisor", "QP_SPEED_HEADROOM"]
+__all__ = ["EXACT_MARGIN", "EXACT_RELEASE", "use_adaptive_gains", "use_exact_adaptive_gains",
+           "use_qp", "qp_conditioning", "qp_supervisor", "QP_SPEED_HEADROOM"]
 
 #: The QP's joint-speed limit sits this fraction above the SAA's q̇_max: the SAA slows the
 #: path when |q̇_d,i| >= q̇_max (eq 12), which a QP saturating exactly at q̇_max would reach
 #: or miss by the solver's rounding; 1% is the band the case study's claim of Fig. 12 allows.
 QP_SPEED_HEADROOM = 0.01
+#: The ``adaptive-exact`` variant's margin over the exact bound and its release time, s: the
+#: setting of the margin study (docs/comparison.md) that meets the goals on Section 7.
+EXACT_MARGIN = 1.0
+EXACT_RELEASE = 0.2
 
 
 def use_adaptive_gains(model: Fig1Model, margin: float = 0.2, floor_pc: float | None = None,
@@ -75,12 +79,18 @@ def use_adaptive_gains(model: Fig1Model, margin: float = 0.2, floor_pc: float | 
     return model
 
 
-def use_exact_adaptive_gains(model: Fig1Model, margin: float = 0.2, release: float = 0.05
+def use_exact_adaptive_gains(model: Fig1Model, margin: float = EXACT_MARGIN,
+                             release: float = EXACT_RELEASE, floor: float = 0.01
                              ) -> Fig1Model:
     """`use_adaptive_gains` following the exact bound (`blocks.constraints.exact`) with the
-    relative ``margin`` and no ceiling (the ``adaptive-exact`` variant of ``smcosim compare``).
+    relative ``margin``, the ``release`` time constant (s) and no ceiling (the
+    ``adaptive-exact`` variant of ``smcosim compare``); ``floor`` is the smallest amplitude as
+    a fraction of the fixed ones. The defaults are the setting of the margin study
+    (`diagrams.fig1.margin`, docs/comparison.md) that meets the goals on Section 7.
     """
-    return use_adaptive_gains(model, margin=margin, release=release, ceiling=None,
+    p = model.params
+    return use_adaptive_gains(model, margin=margin, floor_pc=floor * p.u_SMp,
+                              floor_rr=floor * p.u_SMb, release=release, ceiling=None,
                               follow="exact")
 
 
