@@ -41,6 +41,10 @@ def test_the_shipped_ratios_are_its_rows_and_the_page_quotes_them(shipped):
                 f"{within} of {r['n']} |")
         assert line in page, line
         assert r["n"] == len(mine)
+    rrs, pca = (data["ratios"][law]["exact_bound"] for law in ("rrs", "pca"))
+    summary = (f"exact / empirical median {pca['median']:.3g} (PCA) and {rrs['median']:.3g} "
+               f"(RRS),\nworst {pca['worst']:.3g} and {rrs['worst']:.3g}")
+    assert summary in (DOCS / "comparison.md").read_text()
 
 
 def test_every_audited_panda_tick_has_one_active_constraint(shipped):
