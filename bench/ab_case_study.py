@@ -8,12 +8,15 @@ best of ``--rounds``) and µs per tick, the ratios B/A, the machine load (``os.g
 before and after, and with ``--blocks N`` the µs per firing of each block, the best of N
 instrumented runs per side, alternating too (both timed with this checkout's
 `diagrams.profile.time_blocks`, whose own ~0.2 µs per call is included). On a shared machine
-the best runs and the CPU times are the steadier figures.
+the best runs and the CPU times are the steadier figures; steadier still, with ``--segment T
+--reps N``, the best of N alternating runs of the first T seconds of the case each (short
+runs are more often left alone by the other processes).
 
 To compare with an older commit, make a worktree of it first::
 
     git worktree add --detach /tmp/old 1fb4c89
-    python bench/ab_case_study.py --a /tmp/old [--b .] [--rounds 5] [--blocks 3] [--json]
+    python bench/ab_case_study.py --a /tmp/old [--b .] [--rounds 5] [--blocks 3]
+        [--segment 2 --reps 20] [--json]
 """
 
 from __future__ import annotations
@@ -46,6 +49,9 @@ class Side:
         self.ticks = 0
         self.lam = float("nan")
         self.blocks: dict[str, float] = {}
+        self.segments: list[float] = []
+        self.segment_cpus: list[float] = []
+        self.segment_ticks = 0
         self._expect("ready")
 
     def _expect(self, word: str) -> None:
@@ -67,6 +73,12 @@ class Side:
         self.cpus.append(out["cpu_s"])
         self.ticks, self.lam = out["ticks"], out["lam"]
 
+    def run_segment(self, seconds: float) -> None:
+        out = self.ask(f"run {seconds!r}")
+        self.segments.append(out["wall_s"])
+        self.segment_cpus.append(out["cpu_s"])
+        self.segment_ticks = out["ticks"]
+
     def time_blocks(self) -> None:
         """One instrumented run; keep each block's best µs per firing so far."""
         for name, us in self.ask(f"blocks {PROFILE}")["per_block_us"].items():
@@ -84,7 +96,12 @@ class Side:
                 "walls_s": self.walls, "cpu_s": cpu, "cpu_best_s": min(self.cpus),
                 "cpus_s": self.cpus, "per_tick_us": med / self.ticks * 1e6,
                 "per_tick_best_us": min(self.walls) / self.ticks * 1e6,
-                "cpu_per_tick_us": cpu / self.ticks * 1e6, "per_block_us": self.blocks}
+                "cpu_per_tick_us": cpu / self.ticks * 1e6, "per_block_us": self.blocks,
+                "segment_ticks": self.segment_ticks, "segments_s": self.segments,
+                "segment_per_tick_best_us": (min(self.segments) / self.segment_ticks * 1e6
+                                             if self.segments else None),
+                "segment_cpu_per_tick_best_us": (min(self.segment_cpus) / self.segment_ticks
+                                                 * 1e6 if self.segments else None)}
 
 
 def main() -> None:
@@ -94,6 +111,9 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=5, help="timed runs per side")
     ap.add_argument("--blocks", type=int, default=0, metavar="N",
                     help="also N instrumented runs per side (alternating)")
+    ap.add_argument("--segment", type=float, default=0.0, metavar="T",
+                    help="also time runs of the first T seconds (s of simulated time)")
+    ap.add_argument("--reps", type=int, default=20, help="segment runs per side")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     load0 = os.getloadavg()
@@ -102,6 +122,9 @@ def main() -> None:
         for r in range(args.rounds):
             for side in ((a, b) if r % 2 == 0 else (b, a)):
                 side.run()
+        for r in range(args.reps if args.segment > 0 else 0):
+            for side in ((a, b) if r % 2 == 0 else (b, a)):
+                side.run_segment(args.segment)
         for r in range(args.blocks):
             for side in ((a, b) if r % 2 == 0 else (b, a)):
                 side.time_blocks()
@@ -113,6 +136,11 @@ def main() -> None:
            "ratio_best_b_over_a": fb["wall_best_s"] / fa["wall_best_s"],
            "ratio_cpu_b_over_a": fb["cpu_s"] / fa["cpu_s"],
            "ratio_cpu_best_b_over_a": fb["cpu_best_s"] / fa["cpu_best_s"],
+           "ratio_segment_best_b_over_a": (min(fb["segments_s"]) / min(fa["segments_s"])
+                                           if args.segment > 0 else None),
+           "ratio_segment_cpu_best_b_over_a": (
+               fb["segment_cpu_per_tick_best_us"] / fa["segment_cpu_per_tick_best_us"]
+               if args.segment > 0 else None),
            "loadavg_before": load0, "loadavg_after": os.getloadavg()}
     if args.json:
         print(json.dumps(out))
@@ -126,6 +154,14 @@ def main() -> None:
     print(f"B/A wall: {out['ratio_b_over_a']:.3f} (median), {out['ratio_best_b_over_a']:.3f} "
           f"(best); CPU: {out['ratio_cpu_b_over_a']:.3f} (median), "
           f"{out['ratio_cpu_best_b_over_a']:.3f} (best)")
+    if args.segment > 0:
+        print(f"first {args.segment:g} s ({fa['segment_ticks']} ticks), best of {args.reps}: "
+              f"A {fa['segment_per_tick_best_us']:.1f} µs per tick, B "
+              f"{fb['segment_per_tick_best_us']:.1f} µs per tick, B/A "
+              f"{out['ratio_segment_best_b_over_a']:.3f}; CPU A "
+              f"{fa['segment_cpu_per_tick_best_us']:.1f}, B "
+              f"{fb['segment_cpu_per_tick_best_us']:.1f} µs per tick, B/A "
+              f"{out['ratio_segment_cpu_best_b_over_a']:.3f}")
     print("load average (1, 5, 15 min): before "
           + ", ".join(f"{x:.2f}" for x in load0) + "; after "
           + ", ".join(f"{x:.2f}" for x in out["loadavg_after"]))

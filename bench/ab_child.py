@@ -5,9 +5,9 @@ come from another checkout: it imports only ``diagrams`` and ``blocks`` from tha
 builds the Section 7 diagram once, prints ``ready``, then answers one command per line of
 stdin with one JSON line:
 
-- ``run``: one timed run, ``{"wall_s": ..., "cpu_s": ..., "ticks": ..., "lam": ...}``
-  (``cpu_s`` the process's CPU time, ``lam`` the path parameter at the end, a check that both
-  sides ran the same case);
+- ``run [T]``: one timed run (to the end of the path, or of the first ``T`` seconds),
+  ``{"wall_s": ..., "cpu_s": ..., "ticks": ..., "lam": ...}`` (``cpu_s`` the process's CPU
+  time, ``lam`` the path parameter at the end, a check that both sides ran the same case);
 - ``blocks PROFILE_PY``: one instrumented run, µs per firing of each block, timed by the
   ``time_blocks`` of the file ``PROFILE_PY`` (the same timer for both sides);
 - ``quit``.
@@ -54,7 +54,7 @@ def main() -> None:
         sim = Simulator(diagram, progress=False)
         costs = time_blocks_from(arg[0])(sim) if cmd == "blocks" else None
         c0, t0 = time.process_time(), time.perf_counter()
-        res = sim.run(60.0, until=until)
+        res = sim.run(float(arg[0]) if cmd == "run" and arg else 60.0, until=until)
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         lam = res["lam.lam"][-1]
         out = {"wall_s": wall, "cpu_s": cpu, "ticks": res.metadata["ticks"], "lam": float(lam[0])}
