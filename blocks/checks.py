@@ -16,7 +16,7 @@ import numpy as np
 __all__ = [
     "PeriodError", "ParameterError", "as_period", "check_number", "check_positive",
     "check_nonnegative", "check_size", "check_flag", "check_choice", "check_callable",
-    "check_array", "check_vector", "check_broadcast", "same_values",
+    "check_array", "check_vector", "check_broadcast", "same_values", "held",
 ]
 
 #: Periods are resolved to fractions of a second with at most this denominator (1 ns).
@@ -186,5 +186,21 @@ def check_broadcast(block: str, name: str, value: Any, n: int, allow_inf: bool =
 
 def same_values(a: np.ndarray, b: np.ndarray) -> bool:
     """True when two arrays hold bit-identical values (for state-held results: an output
-    may reuse what its state computed from the same input, and stay pure)."""
-    return a.shape == b.shape and a.tobytes() == b.tobytes()
+    may reuse what its state computed from the same input, and stay pure).
+
+    The very same array holds the same values: the first test, without reading them. It is
+    the common case when the state keeps its input with `held` (a sensor holding q gives the
+    same read-only array tick after tick).
+    """
+    return a is b or (a.shape == b.shape and a.tobytes() == b.tobytes())
+
+
+def held(a: np.ndarray) -> np.ndarray:
+    """What a state keeps of an input array to compare the next ones with `same_values`: the
+    array itself when it is read-only (the simulator hands every block read-only inputs,
+    and nobody may write into them), else a read-only copy (a caller's own array, which it
+    might change afterwards)."""
+    if a.flags.writeable:
+        a = a.copy()
+        a.setflags(write=False)
+    return a

@@ -12,6 +12,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from ..checks import held
 from ..core import (
     Block,
     Input,
@@ -98,4 +99,4 @@ class KinematicController(Block):
         q = u[2]
         if x is not None and same_values(x[0], q):
             return x
-        return q.copy(), self._point(None, q)
+        return held(q), self._point(None, q)

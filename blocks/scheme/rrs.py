@@ -14,6 +14,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from ..checks import held
 from ..constraints.bounds import symbolic_paper
 from ..constraints.checks import RRBoundCheck
 from ..constraints.constraint import ConstraintSet
@@ -78,7 +79,7 @@ class NullSpace(Block):
             return x
         previous = None if x is None else x[2][:, : self.n - self.m]
         jp, B = self._nsb.basis(self.jacobian(q), previous, q)
-        return q.copy(), jp.copy(), B.copy()  # own arrays: the solver's buffers are reused
+        return held(q), jp.copy(), B.copy()  # own arrays: the solver's buffers are reused
 
     def output(self, t: float, x: _Basis | None, u: list[np.ndarray]
                ) -> tuple[np.ndarray, np.ndarray]:
@@ -187,16 +188,20 @@ class RRSSwitchingLaw(BoundReporting, Block):
         q, qd, B = u[0], u[1], u[2]
         if h is not None and same_values(h[0], q) and same_values(h[1], qd) and same_values(
                 h[2], B):
-            return h
+            if h[0] is q and h[1] is qd and h[2] is B:
+                return h
+            return (held(q), held(qd), held(B)) + h[3:]  # the next ticks compare by identity
         _, _, phi, active, k = self.cset.evaluate(q, qd)
         any_active = bool(active.any())
         k = B.T.dot(k) if any_active else None
         action = normalised_action(k, self.amplitude) if any_active else self._u0
-        return q.copy(), qd.copy(), B.copy(), action, phi.copy(), any_active, k
+        return held(q), held(qd), held(B), action, phi.copy(), any_active, k
 
     def update(self, t: float, x: tuple[Any, Any], u: list[np.ndarray]) -> tuple[Any, Any]:
         h = self._held(x[0], u)
-        return h, (x[1] if self.adaptive is None else self._from_held(h, x[1], u)[4])
+        if self.adaptive is None:
+            return x if h is x[0] else (h, x[1])
+        return h, self._from_held(h, x[1], u)[4]
 
     def _law(self, x: tuple[Any, Any], u: list[np.ndarray]) -> tuple[np.ndarray, ...]:
         return self._from_held(self._held(x[0], u), x[1], u)
