@@ -73,6 +73,11 @@ class PCASwitchingLaw(BoundReporting, Block):
         self._init_law(constraints, amplitude, alpha, check_bound, adaptive, check)
         self.m = self.cset.n
 
+    @property
+    def has_update(self) -> bool:
+        """Only an adaptive gain has a state to advance (the previous applied amplitude)."""
+        return self.adaptive is not None
+
     def _law(self, x: Any, u: list[np.ndarray]) -> tuple[np.ndarray, ...]:
         p_star, p_star_dot = u[0], u[1]
         sigma, grad, phi, active, k = self.cset.evaluate(p_star, p_star_dot)

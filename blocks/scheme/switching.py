@@ -139,6 +139,7 @@ class BoundReporting:
         self.cset = constraints
         self.N = constraints.N
         self.amplitude = check_positive(who, "amplitude", amplitude)
+        self._keep_gain()
         self.alpha = check_positive(who, "alpha", alpha)
         self.check_bound = check_flag(who, "check_bound", check_bound)
         if check not in BOUNDS:
@@ -166,12 +167,23 @@ class BoundReporting:
         from ..core import check_positive
 
         self.amplitude = check_positive(type(self).__name__, "amplitude", amplitude)
+        self._keep_gain()
 
     @property
     def _fixed_gain(self) -> np.ndarray:
         """The fixed amplitude as the ``gain`` output (read from ``amplitude`` each time, so a
-        new value is seen however it was set)."""
-        return np.array([self.amplitude])
+        new value is seen however it was set): the constant array `_init_law` and
+        `set_amplitude` made while it holds that value, else a new one."""
+        amp, const = self.amplitude, self._gain_const
+        if type(amp) is float and amp == const[0]:
+            return const[1]
+        return np.array([amp])
+
+    def _keep_gain(self) -> None:
+        """The ``gain`` output's constant array for the fixed amplitude now set."""
+        const = np.array([self.amplitude])
+        const.setflags(write=False)
+        self._gain_const = (self.amplitude, const)
 
     def initial_state(self) -> np.ndarray | None:
         """The previous applied amplitude (adaptive gains: the floor at t = 0), else None."""
