@@ -134,6 +134,10 @@ class DiscreteLTI(Block):
             self._b = B[:, 0][:, None]
             self._c = C[0]
             self._d = float(D[0, 0])
+            self._a_row0 = A[0].copy()  # the first row of x_{k+1}: the plain updated output
+        # which arithmetic `_next` and `output` take, chosen once: 1 a scalar filter (plain
+        # floats), 2 first order per channel, 0 the general matrix form
+        self._form = (1 if self.channels == 1 else 2) if self._siso and self.order == 1 else 0
 
     def _initial(self, x0: Any) -> np.ndarray:
         shape = (self.order, self.channels)
@@ -150,14 +154,23 @@ class DiscreteLTI(Block):
 
     def _next(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """x_{k+1} = A x_k + B u_k (a new array)."""
-        if self.order == 1 and self.channels == 1 and self._siso:  # scalar: plain floats
-            return np.array([[self._a1 * float(x[0, 0]) + self._b1 * float(u[0])]])
-        if self.order == 1 and self._siso:  # x_{k+1} = a x_k + b u_k per channel
-            return (self._a1 * x[0] + self._b1 * u)[None, :]
+        form = self._form
+        if form == 1:  # scalar: plain floats
+            return np.array([[self._a1 * x.item() + self._b1 * u.item()]])
+        if form == 2:  # x_{k+1} = a x_k + b u_k per channel, (1, channels)
+            return self._a1 * x + self._b1 * u
         return self.A.dot(x) + (self._b * u if self._siso else self.B.dot(u)[:, None])
 
     def output(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
         if self.updated_output:  # y = C_orig x_{k+1} + D_orig u
+            if self._plain:  # y = the first row of x_{k+1}, computed alone
+                form = self._form
+                if form == 1:
+                    return np.array([self._a1 * x.item() + self._b1 * u[0].item()])
+                if form == 2:
+                    return self._a1 * x[0] + self._b1 * u[0]
+                if self._siso:
+                    return self._a_row0.dot(x) + self._b1 * u[0]
             xn = self._next(x, u[0])
             if self._plain:
                 return xn[0]
