@@ -67,7 +67,9 @@ class Plan:
     continuous : tuple of Entry
         The continuous blocks, in evaluation order.
     read : frozenset of int
-        The blocks whose outputs another block reads (their arrays are made read-only).
+        The blocks whose outputs another block reads.
+    read_slots : frozenset of int
+        The output slots another block reads (their arrays are made read-only).
     fingerprint : str
         A digest of what a run's state is laid out by (blocks, types, periods, slots and
         shapes, base tick): equal for two plans of the same diagram, different otherwise.
@@ -89,7 +91,8 @@ class Plan:
         self.schedule = Schedule(entries)
         self.hyper: int = self.schedule.hyper
         self.continuous: tuple[Entry, ...] = tuple(e for e in entries if e.block.is_continuous)
-        self.read: frozenset[int] = frozenset(self.owner[i].bi for e in entries for i in e.idx)
+        self.read_slots: frozenset[int] = frozenset(i for e in entries for i in e.idx)
+        self.read: frozenset[int] = frozenset(self.owner[i].bi for i in self.read_slots)
         self._slot_of = {n: i for i, n in enumerate(names)}
         self.fingerprint: str = self._digest()
 

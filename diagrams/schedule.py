@@ -260,13 +260,13 @@ def _ident(name: str) -> str:
     return re.sub(r"\W", "_", name)
 
 
-def compile_tick(pattern: Pattern, refs: dict[int, list[Any]], freeze: set[int],
+def compile_tick(pattern: Pattern, refs: dict[int, list[Any]], freeze: frozenset[int],
                  label: str) -> Tick:
     """Compile a schedule pattern into one straight-line Python function.
 
     For every block of the pattern in order it does what a generic loop would: gather the
     inputs by fixed slot indices, call ``output``, store the outputs, mark the arrays that
-    other blocks read as read-only (``freeze``: the blocks whose outputs are read), log one
+    other blocks read as read-only (``freeze``: the output slots other blocks read), log one
     reference (``refs``: the reference lists of the logged blocks); then every ``update``.
     Unrolled, there is no per-block loop or attribute lookup left. The source is registered
     with `linecache` under ``<smcosim tick NNN: label>`` (dropped with the function).
@@ -288,10 +288,10 @@ def compile_tick(pattern: Pattern, refs: dict[int, list[Any]], freeze: set[int],
         src.append(f"    y = {fn}(t, states[{e.bi}], {ins})")
         lines.append((e, "output"))
         if e.no == 1:
-            body = [f"vals[{e.o0}] = y"] + (["setflags(y, False)"] if e.bi in freeze else [])
+            body = [f"vals[{e.o0}] = y"] + (["setflags(y, False)"] if e.o0 in freeze else [])
         else:
-            body = [f"vals[{e.o0}:{e.o0 + e.no}] = y"] + (
-                [f"setflags(y[{i}], False)" for i in range(e.no)] if e.bi in freeze else [])
+            body = [f"vals[{e.o0}:{e.o0 + e.no}] = y"] + [
+                f"setflags(y[{i}], False)" for i in range(e.no) if e.o0 + i in freeze]
         if e.bi in refs:
             env[f"log_{_ident(e.name)}"] = refs[e.bi]
             body.append(f"c = counts[{e.bi}]; log_{_ident(e.name)}[c] = y; counts[{e.bi}] = c + 1")

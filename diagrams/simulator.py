@@ -387,7 +387,7 @@ class Simulator:
 
     def _compile(self, pattern: Any, log: Log, i: int) -> Tick:
         label = f"{self.plan.name}, pattern {i}, {len(pattern[0]) + len(pattern[1])} calls"
-        return compile_tick(pattern, log.refs, set(self.plan.read), label)
+        return compile_tick(pattern, log.refs, self.plan.read_slots, label)
 
     def _plan_at(self, k: int, log: Log) -> Tick:
         """Hyperperiods too long to tabulate: compile each pattern on first use."""
