@@ -63,6 +63,7 @@ from .checks import (
     check_positive,
     check_size,
     check_vector,
+    held,
     same_values,
 )
 
@@ -70,7 +71,7 @@ __all__ = [
     "Block", "Input", "Output", "Inputs", "Outputs", "PeriodError", "ParameterError",
     "as_period", "check_number", "check_positive", "check_nonnegative", "check_size",
     "check_flag", "check_choice", "check_callable", "check_array", "check_vector",
-    "check_broadcast", "same_values", "StopSimulation", "NotTraceableError",
+    "check_broadcast", "same_values", "held", "StopSimulation", "NotTraceableError",
 ]
 
 
