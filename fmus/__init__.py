@@ -1,6 +1,7 @@
 """FMU plants: run FMUs (FMI 2.0 / 3.0) as diagram blocks, and build a robot's plant FMU.
 
-- `FMUBlock` (`fmus.block`): an FMU as a block, co-simulation (`fmus.cosim`: discrete, one
+- `FMUBlock` (`fmus.block`, the factory beside the two classes it makes; their shared base
+  `fmus.block_base.FMUBlockBase`): an FMU as a block, co-simulation (`fmus.cosim`: discrete, one
   doStep per firing) or model exchange (`fmus.modelex`: continuous, the simulator integrates
   its derivatives and handles its state, time and step events), driven by fmpy's low-level
   classes; ports of every numeric variable type (`fmus.ports`).
@@ -11,8 +12,10 @@
 """
 
 from . import errors
-from .block import FMUBlock, FMUBlockBase
-from .build import build_chain_fmu, build_plant_fmu, main_build_fmu
+from .block import FMUBlock
+from .block_base import FMUBlockBase
+from .build import build_chain_fmu, build_plant_fmu
+from .build_command import main_build_fmu
 from .cosim import FMUCoSimulationBlock
 from .errors import *  # noqa: F403  (the exceptions, listed in errors.__all__)
 from .modelex import FMUModelExchangeBlock

@@ -22,7 +22,7 @@ import numpy as np
 
 from blocks.core import PeriodError, StopSimulation
 
-from .block import FMUBlockBase
+from .block_base import FMUBlockBase
 from .errors import FMUInterfaceError
 from .instance import FMUInstance
 

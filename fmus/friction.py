@@ -25,7 +25,7 @@ import math
 
 import casadi as ca
 
-from blocks.robot.dh import SerialChain
+from blocks.robot import SerialChain
 from blocks.robot.rne import coulomb_torque
 
 __all__ = ["chain_dynamics", "smooth_friction_dynamics"]

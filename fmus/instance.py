@@ -16,12 +16,13 @@ import warnings
 import weakref
 from collections import deque
 from collections.abc import Sequence
-from ctypes import POINTER, byref, c_double, c_uint, pointer
+from ctypes import POINTER, byref, c_double, pointer
 from typing import Any
 
 import numpy as np
 
 from .errors import FMULogWarning, FMUStatusError, FMUUnsupportedError
+from .value_refs import ValueRefs
 
 __all__ = ["FMUInstance", "STATUS_LABELS"]
 
@@ -42,18 +43,6 @@ def _text(b: Any) -> str:
     if isinstance(b, bytes):
         return b.decode("utf-8", errors="replace")
     return str(b)
-
-
-class ValueRefs:
-    """A fixed set of value references with a bound float64 buffer for get/set calls."""
-
-    def __init__(self, vrs: Sequence[int], n_values: int) -> None:
-        self.vrs = list(int(v) for v in vrs)
-        self.nvr = len(self.vrs)
-        self.c_vrs = (c_uint * max(1, self.nvr))(*self.vrs)
-        self.n_values = int(n_values)
-        self.buf = np.zeros(max(1, self.n_values))
-        self.ptr = self.buf.ctypes.data_as(_DOUBLE_P)
 
 
 class FMUInstance:

@@ -33,7 +33,7 @@ import numpy as np
 
 from blocks.core import StopSimulation
 
-from .block import FMUBlockBase
+from .block_base import FMUBlockBase
 from .errors import FMUInterfaceError, FMUUnsupportedError, FMUValueError
 from .me_instance import EventInfo, FMUModelInstance
 from .ports import REAL_TYPES

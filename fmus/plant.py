@@ -20,9 +20,10 @@ import numpy as np
 
 from blocks.cache import fetch, key_of
 from blocks.compiled import cache_dir
-from blocks.robot.dh import SerialChain
+from blocks.robot import SerialChain
 
-from .block import FMUBlock, FMUBlockBase
+from .block import FMUBlock
+from .block_base import FMUBlockBase
 from .build import (
     FMU_CFLAGS,
     build_chain_fmu,

@@ -14,7 +14,7 @@ the variables of a list of ports as one float vector:
 
 ``String`` and ``Binary`` variables cannot be ports (`check_port_type` refuses them with
 `~fmus.errors.FMUUnsupportedError`); ``Real``/``Float64`` values take the fast path of raw
-ctypes calls (`~fmus.instance.ValueRefs`).
+ctypes calls (`~fmus.value_refs.ValueRefs`).
 """
 
 from __future__ import annotations
@@ -25,7 +25,8 @@ from typing import Any
 import numpy as np
 
 from .errors import FMUUnsupportedError, FMUValueError
-from .instance import FMUInstance, ValueRefs
+from .instance import FMUInstance
+from .value_refs import ValueRefs
 
 __all__ = ["PortIO", "check_port_type", "REAL_TYPES", "INT_RANGES", "convert_value"]
 

@@ -12,7 +12,8 @@ Two rules on the code itself: no module reads another module's private attribute
 where ``x`` is not ``self``/``cls`` and ``_name`` is not defined in the reading module), and
 the simulator's modules (``diagrams`` core, ``diagrams.compiled``, ``diagrams.export``) import
 each other without a cycle (``TYPE_CHECKING`` imports count: a helper that needs the
-simulator's type takes the `diagrams.plan.Plan` or `diagrams.context.Context` instead).
+simulator's type takes the `diagrams.plan.Plan` or `diagrams.context.Context` instead), nor do
+the modules of `ACYCLIC_PACKAGES`.
 """
 
 from __future__ import annotations
@@ -250,6 +251,17 @@ def test_the_simulators_modules_import_each_other_without_a_cycle():
     mods = {m: imps for m, imps in project_modules().items()
             if room_of(m) in SIMULATOR_ROOMS and m != "diagrams"}
     assert "diagrams.plan" in mods and "diagrams.context" in mods
+    assert import_cycles(mods) == []
+
+
+#: Packages whose modules import each other without a cycle (besides the simulator's).
+ACYCLIC_PACKAGES = ("blocks.robot", "fmus")
+
+
+@pytest.mark.parametrize("package", ACYCLIC_PACKAGES)
+def test_a_packages_modules_import_each_other_without_a_cycle(package):
+    mods = {m: imps for m, imps in project_modules().items() if _within(m, package)}
+    assert len(mods) > 3
     assert import_cycles(mods) == []
 
 

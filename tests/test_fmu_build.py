@@ -17,7 +17,7 @@ from fmu_fixtures import read_model_description_text, with_model_description
 from blocks.robot import InverseDynamicsJointController, RobotPlant
 from diagrams.cases.section7.puma560 import puma560
 from fmus import FMUBlock, FMUBuildError, FMUStatusError, build_chain_fmu, build_plant_fmu
-from fmus.build import main_build_fmu
+from fmus.build_command import main_build_fmu
 
 #: q(0) of Section 7.3 (xiii), joint 6 held at 0.
 Q0 = np.array([-0.316, 1.368, -3.821, -0.401, 0.923, 0.0])

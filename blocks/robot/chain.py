@@ -38,8 +38,10 @@ import casadi as ca
 import numpy as np
 
 from ..core import ParameterError, check_flag, check_vector
+from .dh import DHLink, modified_dh_link
 from .links import ChainLink
 from .rne import COULOMB_SMOOTHING, check_coulomb_smoothing, newton_euler
+from .urdf import urdf_chain_parts
 
 __all__ = ["SerialChain", "GRAVITY"]
 
@@ -150,8 +152,6 @@ class SerialChain:
     def from_dh(cls, table: Sequence[Mapping[str, Any]], **kwargs: Any) -> SerialChain:
         """A chain from a standard-DH table: one dict of `DHLink` keywords per link;
         ``kwargs`` go to `SerialChain` (name, gravity, friction, coulomb_smoothing, ...)."""
-        from .dh import DHLink
-
         return cls([DHLink(**row) for row in table], **kwargs)
 
     @classmethod
@@ -161,16 +161,15 @@ class SerialChain:
 
         ``kwargs`` go to `SerialChain` (name, gravity, ..., tool — e.g. the flange ``Tz(d_F)``).
         """
-        from .dh import modified_dh_link
-
         return cls([modified_dh_link(**row) for row in table], **kwargs)
 
     @classmethod
     def from_urdf(cls, source: str | Path, **kwargs: Any) -> SerialChain:
-        """A chain from a URDF file (path) or a URDF string, see `blocks.robot.urdf.read_urdf`."""
-        from .urdf import read_urdf
-
-        return read_urdf(source, **kwargs)
+        """A chain from a URDF file (path) or a URDF string: ``base``, ``tip``, ``name`` and
+        ``drives`` go to `blocks.robot.urdf.urdf_chain_parts`, the other ``kwargs`` to
+        `SerialChain` (gravity, friction, motor_inertia, ...)."""
+        read = {k: kwargs.pop(k) for k in ("base", "tip", "name", "drives") if k in kwargs}
+        return cls(**urdf_chain_parts(source, **read), **kwargs)
 
     def __repr__(self) -> str:
         kinds = "".join("P" if lk.prismatic else "R" for lk in self.links)

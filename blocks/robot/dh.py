@@ -32,10 +32,9 @@ import casadi as ca
 import numpy as np
 
 from ..core import ParameterError
-from .chain import SerialChain
 from .links import ChainLink, JointLink, _finite, homogeneous
 
-__all__ = ["DHLink", "SerialChain", "dh_transform", "modified_dh_link"]
+__all__ = ["DHLink", "dh_transform", "modified_dh_link"]
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..compiled import CompiledFunction
 from ..core import Block, Input, Output, ParameterError, check_positive, check_vector
-from .dh import SerialChain
+from .chain import SerialChain
 
 __all__ = ["RobotPlant", "InverseDynamicsJointController"]
 

@@ -1,7 +1,8 @@
 """A URDF reader for serial chains: from a ``<robot>`` file to a `SerialChain` (no ROS needed).
 
-``read_urdf(path, base=..., tip=...)`` (also ``SerialChain.from_urdf``) walks the joints from
-the ``base`` link to the ``tip`` link and returns the chain of their movable joints:
+``SerialChain.from_urdf(path, base=..., tip=...)`` reads the file with `urdf_chain_parts`,
+which walks the joints from the ``base`` link to the ``tip`` link and gives the chain of their
+movable joints:
 
 - ``revolute``, ``continuous`` (a revolute joint without range) and ``prismatic`` joints
   become `blocks.robot.links.JointLink` rows: the joint ``origin`` (``xyz``, fixed-axis
@@ -43,10 +44,9 @@ from typing import Any
 import numpy as np
 
 from ..core import ParameterError
-from .chain import GRAVITY, SerialChain
 from .links import JointLink, homogeneous, rpy_matrix
 
-__all__ = ["URDFPlaceholderWarning", "joint_child_link", "read_urdf"]
+__all__ = ["URDFPlaceholderWarning", "joint_child_link", "urdf_chain_parts"]
 
 _MOVABLE = ("revolute", "continuous", "prismatic")
 
@@ -287,7 +287,7 @@ def joint_child_link(source: str | Path, joint: str) -> str:
 
 
 class URDFPlaceholderWarning(UserWarning):
-    """A URDF value that looks like a placeholder, not the robot's (see `read_urdf`)."""
+    """A URDF value that looks like a placeholder, not the robot's (see `urdf_chain_parts`)."""
 
 
 def _flag_placeholders(label: str, links: Sequence[JointLink]) -> None:
@@ -312,18 +312,17 @@ def _flag_placeholders(label: str, links: Sequence[JointLink]) -> None:
                       URDFPlaceholderWarning, stacklevel=3)
 
 
-def read_urdf(
+def urdf_chain_parts(
     source: str | Path,
     *,
     base: str | None = None,
     tip: str | None = None,
     name: str | None = None,
-    gravity: Sequence[float] = GRAVITY,
-    friction: bool = True,
-    motor_inertia: bool = True,
     drives: Sequence[Mapping[str, Any] | None] | None = None,
-) -> SerialChain:
-    """The serial chain from link ``base`` to link ``tip`` of a URDF file.
+) -> dict[str, Any]:
+    """The `SerialChain` keywords (``links``, ``name``, ``tool``, ``missing_inertial``) of the
+    serial chain from link ``base`` to link ``tip`` of a URDF file (`SerialChain.from_urdf`
+    builds the chain from them).
 
     Parameters
     ----------
@@ -333,17 +332,16 @@ def read_urdf(
         Link names; defaults: the root link and the only leaf link.
     name : str, optional
         The chain's name; default the ``<robot name>``.
-    gravity, friction, motor_inertia
-        As for `SerialChain`.
     drives : sequence of n mappings (or None), optional
         Per movable joint, overrides of the drive data ``Jm``, ``G``, ``B``, ``Tc``
         (motor side, see `blocks.robot.chain`), which URDF cannot hold.
 
     Returns
     -------
-    SerialChain
-        Frame ``i`` is the child link of the ``i``-th movable joint; ``tool`` is the fixed
-        transform from frame n to the tip link; ``links[i].name`` the joint names.
+    dict
+        For `SerialChain`: frame ``i`` is the child link of the ``i``-th movable joint;
+        ``tool`` is the fixed transform from frame n to the tip link; ``links[i].name`` the
+        joint names.
 
     Raises
     ------
@@ -358,8 +356,8 @@ def read_urdf(
     if not movable:
         raise ParameterError(f"URDF {label!r}: no movable joint between {base!r} and {tip!r}")
     if drives is not None and len(drives) != len(movable):
-        raise ParameterError(f"read_urdf: 'drives' must have {len(movable)} entries (one per "
-                             f"movable joint), got {len(drives)}")
+        raise ParameterError(f"SerialChain.from_urdf: 'drives' must have {len(movable)} "
+                             f"entries (one per movable joint), got {len(drives)}")
     on_path = {j.name for j in path}
     out, missing = [], []
     fixed = np.eye(4)
@@ -385,6 +383,5 @@ def read_urdf(
         fixed = np.eye(4)
     _flag_placeholders(label, out)
     chain_name = name if name is not None else (root.get("name") or label)
-    return SerialChain(out, name=chain_name, gravity=gravity, friction=friction,
-                       motor_inertia=motor_inertia, tool=fixed, missing_inertial=missing)
+    return dict(links=out, name=chain_name, tool=fixed, missing_inertial=missing)
 

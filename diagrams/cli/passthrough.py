@@ -26,7 +26,7 @@ def add_passthrough_parsers(sub: Any) -> None:
 
 
 def _build_fmu(argv: list[str]) -> int:
-    from fmus.build import main_build_fmu
+    from fmus.build_command import main_build_fmu
 
     from ..cases.section7.puma560 import puma560
 

@@ -10,7 +10,7 @@ the desired path) for every frame and drawing only the moving artists on it (bli
 frame rebuilds the figure.
 
 What a frame shows: the robot as the polyline through the base, the chain's own frame origins
-(`blocks.robot.chain.SerialChain.frames`) and the nozzle, the nozzle-to-tool-point line, the
+(`blocks.robot.SerialChain.frames`) and the nozzle, the nozzle-to-tool-point line, the
 tool point ``p = l(q)`` of eq (1), the characteristic points ``p_1 .. p_P`` of eqs (36)-(37)
 (red while a constraint ``p{i}e``/``p{i}f`` of the RRS set is active, φ_RR,i >= 0, eq (25)),
 the canvas of Section 7.3 (x) and the side planes (xi), the desired path ``p_ref`` of eq (40),

@@ -20,7 +20,7 @@ import numpy as np
 from blocks import DiscreteDerivative, Gain, ParameterError, ZeroOrderHold
 from blocks.constraints.constraint import ConstraintSet
 from blocks.core import Block
-from blocks.robot.dh import SerialChain
+from blocks.robot import SerialChain
 from blocks.robot.plant import InverseDynamicsJointController, RobotPlant
 from blocks.scheme import KinematicController, MotionParameter, PathGenerator
 

@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from blocks.robot.chain import SerialChain
+from blocks.robot import SerialChain
 from blocks.robot.links import homogeneous
 
 __all__ = ["PANDA_MDH", "PANDA_URDF", "FLANGE", "panda", "panda_mdh"]

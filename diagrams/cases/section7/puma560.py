@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 
-from blocks.robot.dh import DHLink, SerialChain
+from blocks.robot import DHLink, SerialChain
 from blocks.robot.rne import COULOMB_SMOOTHING
 
 __all__ = ["PUMA560_TABLE", "puma560"]

@@ -6,8 +6,8 @@
      the DH row i, Tz(d_i) Tx(a_i) Rx(alpha_i), and the fixed "tool0" link is DH frame 6.
      Each inertial frame is DH frame i (centre of mass r_i, inertia in DH frame-i axes).
      Motor inertia, gear ratios and friction (motor side, asymmetric Coulomb) have no URDF
-     element: pass them as read_urdf(drives=...). The toolbox model gives no joint speed or
-     torque limits, so <limit> holds the range only (parsers that insist on URDF's
+     element: pass them as SerialChain.from_urdf(drives=...). The toolbox model gives no
+     joint speed or torque limits, so <limit> holds the range only (parsers that insist on URDF's
      "required" effort and velocity attributes will refuse it). -->
 <robot name="puma560">
   <link name="base_link"/>
