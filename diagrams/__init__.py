@@ -13,7 +13,7 @@ from importlib import import_module
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # what the names are, for type checkers, readers and the architecture test
-    from .diagram import Diagram, FlatDiagram, LeafPort
+    from .diagram import Diagram
     from .errors import (
         AlgebraicLoopError,
         BaseTickWarning,
@@ -30,6 +30,7 @@ if TYPE_CHECKING:  # what the names are, for type checkers, readers and the arch
         UnconnectedInputWarning,
         UnknownPortError,
     )
+    from .flat import FlatDiagram, LeafPort
     from .linear import linearize, trim
     from .plan import Plan
     from .protocol import SimulatorProtocol
@@ -39,7 +40,8 @@ if TYPE_CHECKING:  # what the names are, for type checkers, readers and the arch
 
 # public name -> the submodule that defines it
 _HOME = {
-    **dict.fromkeys(("Diagram", "FlatDiagram", "LeafPort"), "diagram"),
+    "Diagram": "diagram",
+    **dict.fromkeys(("FlatDiagram", "LeafPort"), "flat"),
     **dict.fromkeys((
         "AlgebraicLoopError", "BaseTickWarning", "DiagramError", "LogSizeError",
         "MultipleDriversError", "NonFiniteValueError", "OutputShapeError", "PeriodError",

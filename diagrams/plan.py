@@ -17,8 +17,9 @@ from fractions import Fraction
 from types import MappingProxyType
 from typing import Any
 
-from .diagram import Diagram, FlatDiagram
+from .diagram import Diagram
 from .errors import DiagramError
+from .flat import FlatDiagram
 from .schedule import (
     Entry,
     Schedule,

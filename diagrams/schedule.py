@@ -25,8 +25,8 @@ import numpy as np
 
 from blocks.core import Block, as_period
 
-from .diagram import FlatDiagram, LeafPort
 from .errors import DiagramError
+from .flat import FlatDiagram, LeafPort
 
 __all__ = ["Entry", "Schedule", "Tick", "base_tick", "build_entries", "compile_tick",
            "continuous_feeders", "slot_owners", "timing_report"]

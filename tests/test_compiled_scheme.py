@@ -17,7 +17,7 @@ from diagrams import Diagram, Simulator
 from diagrams.cases.section7.case_study import build_section7
 from diagrams.cases.section7.puma560 import puma560
 from diagrams.compiled import CompiledSimulator
-from diagrams.diagram import LeafPort
+from diagrams.flat import LeafPort
 
 #: Blocks of the Section 7 diagram whose symbolic form is given (the rest: NotTraceableError).
 TRACED = {"lam": "MotionParameter", "path": "PathGenerator", "kin": "KinematicController",

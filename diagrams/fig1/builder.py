@@ -27,7 +27,7 @@ from blocks.scheme import KinematicController, MotionParameter, PathGenerator
 from ..diagram import Diagram
 from .params import SchemeParams
 from .signals import ALGORITHM_OUTPUTS, CONTROLLER_OUTPUTS
-from .subdiagrams import path_conditioning, redundancy_supervisor, speed_autoregulation, wire
+from .subdiagrams import path_conditioning, redundancy_supervisor, speed_autoregulation
 
 __all__ = ["ALGORITHM_OUTPUTS", "CONTROLLER_OUTPUTS", "Fig1Model", "build_fig1",
            "build_fig1_controller", "build_fig1_servoed_robot", "check_constraint_set"]
@@ -91,8 +91,8 @@ def build_fig1(params: SchemeParams, task: Any, pca_set: ConstraintSet,
     d = Diagram("fig1")
     _add_boxes(d, p, task, pca_set, rrs_set, gen, _plant(plant, chain, q0))
     _wire(d)
-    wire(d, _SERVO_ARROW)
-    wire(d, _ROBOT_ARROWS)
+    d.wire(_SERVO_ARROW)
+    d.wire(_ROBOT_ARROWS)
     return Fig1Model(d, p, task, pca_set, rrs_set, gen, p.lam_end)
 
 
@@ -134,7 +134,7 @@ def build_fig1_controller(params: SchemeParams, task: Any, pca_set: ConstraintSe
     _add_boxes(d, p, task, pca_set, rrs_set, gen, None, servo)
     _wire(d)
     if servo:
-        wire(d, _SERVO_ARROW)
+        d.wire(_SERVO_ARROW)
     d.expose_input("q", *(["jc.q"] if servo else []), "sensor_q.u")
     d.expose_input("qd", *(["jc.qd"] if servo else []), "sensor_qd.u")
     for name, src in (CONTROLLER_OUTPUTS if servo else ALGORITHM_OUTPUTS).items():
@@ -162,7 +162,7 @@ def build_fig1_servoed_robot(params: SchemeParams, chain: SerialChain, q0: Any, 
     q0 = np.asarray(q0, float)
     d = Diagram("servoed_robot")
     d.add(jc=_servo(chain, params), robot=_plant(plant, chain, q0))
-    wire(d, "robot.q -> jc.q; robot.qd -> jc.qd; jc.tau -> robot.tau")
+    d.wire("robot.q -> jc.q; robot.qd -> jc.qd; jc.tau -> robot.tau")
     d.expose_input("qd_cmd", "jc.qd_d")
     for name in ("q", "qd"):
         d.expose_output(name, f"robot.{name}")
@@ -214,7 +214,7 @@ def _servo(chain: SerialChain, p: SchemeParams) -> Block:
 
 def _wire(d: Diagram) -> None:
     """The arrows of Fig. 1 but those of the robot (`_ROBOT_ARROWS`)."""
-    wire(d, """
+    d.wire("""
         lam.lam -> path.lam; lam.rate -> path.lam_dot; lam.accel -> path.lam_ddot
         path.p_ref -> pca.p_ref; path.p_ref_dot -> pca.p_ref_dot; path.p_ref_ddot -> pca.p_ref_ddot
         pca.p_star -> p_star_dot.u kin.p_star; p_star_dot.y -> kin.p_star_dot pca.p_star_dot

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import re
 from typing import Any
 
 import numpy as np
@@ -21,15 +20,7 @@ from blocks.scheme import (
 from ..diagram import Diagram
 from .params import SchemeParams
 
-__all__ = ["speed_autoregulation", "path_conditioning", "redundancy_supervisor", "wire"]
-
-
-def wire(d: Diagram, arrows: str) -> None:
-    """Connect ``d`` from arrows ``"src -> dst [dst ...]"`` (an output to one or more inputs),
-    separated by ``;`` or new lines."""
-    for arrow in filter(None, (a.strip() for a in re.split(r"[;\n]", arrows))):
-        src, _, dsts = arrow.partition("->")
-        d.connect(src.strip(), *dsts.split())
+__all__ = ["speed_autoregulation", "path_conditioning", "redundancy_supervisor"]
 
 
 def speed_autoregulation(p: SchemeParams, T: Any, m: int = 3, n: int = 5) -> Diagram:
@@ -47,7 +38,7 @@ def speed_autoregulation(p: SchemeParams, T: Any, m: int = 3, n: int = 5) -> Dia
         lam_dot_d=Constant([p.lam_dot_d], period=T),
         scale=Product((1, 1, 1), period=T),
     )
-    wire(d, """
+    d.wire("""
         law_w.u -> filt_w.u; law_j.u -> filt_j.u; filt_w.y -> scale.u1; filt_j.y -> scale.u2
         lam_dot_d.y -> scale.u3
     """)
@@ -77,7 +68,7 @@ def path_conditioning(p: SchemeParams, T: Any, cset: Any, p_ref0: np.ndarray) ->
         prev_p_star=UnitDelay(n=m, x0=p_ref0, period=T),
         prev_p_star_dot=UnitDelay(n=m, period=T),
     )
-    wire(d, """
+    d.wire("""
         law.u -> filt.u; filt.y -> add.u2; add.y -> prev_p_star.u; prev_p_star.y -> law.p_star
         prev_p_star_dot.y -> law.p_star_dot
     """)
@@ -112,7 +103,7 @@ def redundancy_supervisor(p: SchemeParams, T: Any, task: Any, cset: Any,
         add=Sum("++", n=n, period=T),
         resolve=RedundancyResolution(n, m, period=T),
     )
-    wire(d, """
+    d.wire("""
         nullspace.B -> law.B resolve.B; nullspace.jpinv -> law.jpinv resolve.jpinv
         b_c.y -> add.u1 law.b_c; law.u -> filt.u; filt.y -> add.u2; add.y -> resolve.b
     """)

@@ -18,7 +18,7 @@ import numpy as np
 from blocks.core import Block, NotTraceableError
 from blocks.symbolic import check_traceable
 
-from ..diagram import FlatDiagram, LeafPort
+from ..flat import FlatDiagram, LeafPort
 from .signals import LinearizationError
 
 __all__ = ["Equations", "block_functions"]

@@ -25,7 +25,8 @@ import casadi as ca
 import control as ct
 import numpy as np
 
-from ..diagram import Diagram, LeafPort
+from ..diagram import Diagram
+from ..flat import LeafPort
 from ..schedule import base_tick
 from .evaluate import Equations, block_functions
 from .signals import (

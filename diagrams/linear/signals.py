@@ -20,8 +20,9 @@ from typing import Any
 
 import numpy as np
 
-from ..diagram import Diagram, FlatDiagram, LeafPort
+from ..diagram import Diagram
 from ..errors import DiagramError, UnknownPortError
+from ..flat import FlatDiagram, LeafPort
 
 __all__ = ["LinearizationError", "OperatingPoint", "Signal", "label", "resolve", "part_between"]
 

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from ..diagram import FlatDiagram
+from ..flat import FlatDiagram
 from .evaluate import Equations
 from .signals import LinearizationError, OperatingPoint
 

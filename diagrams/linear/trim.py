@@ -18,7 +18,8 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ..diagram import Diagram, LeafPort
+from ..diagram import Diagram
+from ..flat import LeafPort
 from .evaluate import Equations
 from .linearize import prepare
 from .signals import LinearizationError, OperatingPoint, element_names
