@@ -1,18 +1,19 @@
 """Cheap calls of compiled CasADi Functions from a hot loop.
 
-Calling a ``casadi.Function`` with NumPy arguments costs 30-100 µs, almost all of it
-argument conversion. `CompiledFunction` binds preallocated NumPy buffers to the function once
-(``Function.buffer()``), so a call is: copy the inputs into the bound arrays, trigger
-(~0.3 µs), read the bound output arrays. Outputs are densified so that every result is a full
-array (matrices are column-major views, as CasADi stores them).
+Calling a ``casadi.Function`` with NumPy arguments spends almost all its time converting the
+arguments. `CompiledFunction` binds preallocated NumPy buffers to the function once
+(``Function.buffer()``), so a call is: copy the inputs into the bound arrays, trigger, read
+the bound output arrays (docs/performance.md, "Costs of the building blocks"). Outputs are
+densified so that every result is a full array (matrices are column-major views, as CasADi
+stores them).
 
 Large functions (the robot's dynamics: thousands of SX instructions) are also compiled to
 machine code: CasADi generates their C, the system C compiler builds a shared library once, and
 ``casadi.external`` loads it. The library is cached on disk under ``$SMCOSIM_CACHE`` or
 ``~/.cache/smcosim``, keyed by a hash of the function, the CasADi version, the compiler and its
 flags (`jit_key`), and verified against a checksum sidecar before loading (`blocks.cache`).
-CasADi's own SX virtual machine interprets instructions one by one; the compiled code is about
-ten times faster (forward dynamics of the PUMA-560: 6.3 µs -> 0.6 µs). ``SMCOSIM_CFLAGS``
+CasADi's own SX virtual machine interprets instructions one by one; the compiled code is
+faster (docs/performance.md gives how much). ``SMCOSIM_CFLAGS``
 adds compiler flags after `CFLAGS` (e.g. ``"-O1 -ffp-contract=off"``; part of the key, so
 such a build has cache entries of its own: `compiler_flags`). Set ``SMCOSIM_JIT=0``
 to stay with the interpreter; if a function does not compile, a `RuntimeWarning` says so and

@@ -283,7 +283,7 @@ def package_versions() -> dict[str, str]:
 
 @functools.cache
 def _versions_cached() -> tuple[tuple[str, str], ...]:
-    """Package versions, looked up once per process (the lookup costs ~4 ms)."""
+    """Package versions, looked up once per process (the lookup is slow)."""
     import importlib.metadata as md
 
     out = {"python": platform.python_version()}

@@ -1,7 +1,7 @@
 """The cost of each block of a run: its ``output``/``update``/``derivative`` calls timed.
 
 ``costs = time_blocks(sim)`` wraps the simulator's per-block calls with a timer (its own
-overhead, ~0.2 µs per call, is included) before ``sim.run``; afterwards ``costs()`` gives
+overhead is included: docs/performance.md) before ``sim.run``; afterwards ``costs()`` gives
 µs per firing of each block (output + update; for continuous blocks the integration-stage
 calls as well), most expensive first. The wall times of an instrumented run are inflated by
 the timers; quote them as such.

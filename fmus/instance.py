@@ -4,7 +4,7 @@
 values and parameters, initialise, set/get real values, ``doStep`` (co-simulation), and
 ``setTime`` / ``setContinuousStates`` / ``getDerivatives`` (model exchange). The hot calls
 go straight to the shared library's function pointers (the ones fmpy loaded and typed),
-with preallocated ctypes arrays, so one call costs about a microsecond; every status above
+with preallocated ctypes arrays (docs/performance.md gives the cost); every status above
 *warning* raises `FMUStatusError` carrying the FMU's own log messages (collected by a logger
 callback given at instantiation).
 """

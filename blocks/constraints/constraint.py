@@ -10,7 +10,7 @@ constraint
 whose sign drives the switching laws (20) and (28): a constraint is *active* when φ ≥ 0.
 
 A `ConstraintSet` compiles N constraints on the same x into one CasADi Function evaluated
-through `blocks.compiled.CompiledFunction` (preallocated buffers, ~1-2 µs per call), returning
+through `blocks.compiled.CompiledFunction` (preallocated buffers), returning
 in one call σ (N), the gradients (n x N, one column per constraint), φ (N), the active mask
 and k = Σ_active ∇σ_i (line 3 of the PCA / RRS pseudo-code). The Hessians, needed only by the
 u+ bound check of `blocks.constraints.bounds`, are a second compiled Function, and the

@@ -40,8 +40,8 @@ class RobotPlant(Block):
     friction, motor_inertia : bool, optional
         Override the chain's dynamics flags (see `SerialChain.rne`).
     native : bool or None
-        Evaluate a C-compiled copy of the forward dynamics (`blocks.compiled.jit_compile`):
-        ~1 µs instead of ~9 µs per call; None (default): by the function's size.
+        Evaluate a C-compiled copy of the forward dynamics (`blocks.compiled.jit_compile`;
+        its cost: docs/performance.md); None (default): by the function's size.
 
     Notes
     -----

@@ -120,13 +120,13 @@ class NullSpaceBasis:
       has not changed.
 
     The tick is one CasADi function called through its bound buffers. For ``n − m`` in
-    {1, 2} (the PUMA task has 2) the polar factor is in closed form (2x2 inverse square root):
-    ~6 µs per tick in all, ~5 µs with ``native=True``. For any ``n − m`` (the Panda task has
+    {1, 2} (the PUMA task has 2) the polar factor is in closed form (2x2 inverse square root;
+    the cost per tick: docs/performance.md). For any ``n − m`` (the Panda task has
     3) it is `NEWTON_SCHULZ_STEPS` Newton-Schulz steps ``X <- X (3I − XᵀX)/2`` from
     ``X = A``, which converge quadratically to the same polar factor because ``A`` is within
     rounding-to-1e-7 of orthonormal from one tick to the next; if the residual
     ``max|XᵀX − I|`` is above `NS_RESIDUAL` (a large step, the first tick after a jump) that
-    tick takes the SVD polar factor ``U Vᵀ`` of ``A = U S Vᵀ`` in NumPy (~38 µs), which is
+    tick takes the SVD polar factor ``U Vᵀ`` of ``A = U S Vᵀ`` in NumPy (slower), which is
     also the ``backend="numpy"`` path.
 
     Singularity: ``J`` is near-singular when its smallest singular value is below

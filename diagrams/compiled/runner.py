@@ -243,9 +243,9 @@ def _chunk_function(hyper: ca.Function, lay: Layout, n_hyper: int) -> ca.Functio
     """``(S, P, W) -> outputs of n_hyper hyperperiods``: S carried, the same P in each, one
     column of W (the stream values) per hyperperiod.
 
-    Only the non-empty ones of P and W are mapped: CasADi's ``mapaccum`` takes ~1 s more on
-    the Section 7 diagram when a mapped input has no elements (measured: 1.07 s against
-    0.05 s), and most diagrams have no tunable parameter and no stream.
+    Only the non-empty ones of P and W are mapped: CasADi's ``mapaccum`` is much slower to
+    build when a mapped input has no elements (docs/performance.md), and most diagrams have
+    no tunable parameter and no stream.
     """
     s = ca.MX.sym("s", lay.size)
     p = ca.MX.sym("p", lay.n_tunable) if lay.n_tunable else ca.DM.zeros(0, 1)
