@@ -4,10 +4,11 @@ A block is a small class that declares its ports as class attributes and impleme
 three methods, each with one job:
 
 ``output(t, x, u)``
-    the block's outputs at time ``t`` from its state ``x`` and its inputs ``u`` (a sequence
-    of arrays in the order the inputs are declared; never mutate them). Returns one array
-    when the block has one output, else a tuple in declared order. Never change an array
-    after returning it: outputs are held and logged by reference.
+    the block's outputs at time ``t`` from its state ``x`` and its inputs ``u`` (a named
+    tuple of arrays, `blocks.named`: ``u.q`` or ``u[0]``, in declared order; never mutate
+    them). Returns one array when the block has one output, else a tuple in declared
+    order. Never change an array after returning it: outputs are held and logged by
+    reference.
 ``update(t, x, u)``
     discrete blocks: the next discrete state (called after every block has produced its
     outputs at the tick, so ``u`` is what the block saw in ``output``).
@@ -42,13 +43,12 @@ Example
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass, replace
 from fractions import Fraction
 from typing import Any, ClassVar
 
 import numpy as np
 
+from . import named
 from .checks import (
     ParameterError,
     PeriodError,
@@ -66,6 +66,7 @@ from .checks import (
     held,
     same_values,
 )
+from .ports import Input, Inputs, Output, Outputs, Ports
 
 __all__ = [
     "Block", "Input", "Output", "Inputs", "Outputs", "PeriodError", "ParameterError",
@@ -92,112 +93,6 @@ class NotTraceableError(TypeError):
     """A block with no symbolic (CasADi) form, met by the compiled mode; names the block."""
 
 
-@dataclass(frozen=True)
-class _PortSpec:
-    shape: Any = 1
-    doc: str = ""
-    unit: str = ""
-    name: str = ""
-
-    def __set_name__(self, owner: type, name: str) -> None:
-        object.__setattr__(self, "name", name)
-
-
-@dataclass(frozen=True)
-class Input(_PortSpec):
-    """An input port declaration (a class attribute; the port's name is the attribute's).
-
-    Parameters
-    ----------
-    shape : int, str or tuple
-        Array shape. Strings name an attribute of the block instance (``"n"`` means
-        ``(self.n,)``), so one class serves every size.
-    doc, unit : str
-        What the signal is, and its unit.
-    """
-
-
-@dataclass(frozen=True)
-class Output(_PortSpec):
-    """An output port declaration (a class attribute; the port's name is the attribute's).
-
-    Parameters
-    ----------
-    shape : int, str or tuple
-        As for `Input`.
-    feedthrough : bool or str
-        True if the output depends on the *current* input (direct feedthrough); a string
-        names a bool attribute of the instance (a state-space block feeds through iff D ≠ 0).
-        Outputs that depend only on the state (integrators, delays, plants) break loops.
-    doc, unit : str
-        What the signal is, and its unit.
-    """
-
-    feedthrough: bool | str = False
-
-
-@dataclass(frozen=True)
-class Inputs(_PortSpec):
-    """A family of input ports whose names the instance chooses (a class attribute).
-
-    Parameters
-    ----------
-    shape : str
-        Name of an instance attribute holding a mapping ``port name -> shape`` (an int, a
-        tuple or an attribute name, as for `Input`), in port order: ``Sum("+-")`` sets
-        ``self.terms = {"u1": "n", "u2": "n"}`` and declares ``u = Inputs("terms")``.
-    doc, unit : str
-        What the signals are, and their unit (for every port of the family).
-    """
-
-
-@dataclass(frozen=True)
-class Outputs(_PortSpec):
-    """A family of output ports whose names the instance chooses; see `Inputs`.
-
-    Parameters
-    ----------
-    shape : str
-        Name of an instance attribute holding a mapping ``port name -> shape``.
-    feedthrough : bool or str
-        As for `Output`, for every port of the family.
-    doc, unit : str
-        As for `Inputs`.
-    """
-
-    feedthrough: bool | str = False
-
-
-def _expand(block: Any, decls: tuple[_PortSpec, ...]) -> tuple[Any, ...]:
-    """The instance's concrete ports: families expanded, attribute feedthrough resolved."""
-    out: list[Any] = []
-    for d in decls:
-        if isinstance(d, (Inputs, Outputs)):
-            kind = Input if isinstance(d, Inputs) else Output
-            family: Mapping[str, Any] = getattr(block, d.shape)
-            extra = {"feedthrough": d.feedthrough} if kind is Output else {}
-            out.extend(kind(shape, doc=d.doc, unit=d.unit, name=name, **extra)
-                       for name, shape in family.items())
-        else:
-            out.append(d)
-    return tuple(replace(p, feedthrough=bool(getattr(block, p.feedthrough)))
-                 if isinstance(p, Output) and isinstance(p.feedthrough, str) else p
-                 for p in out)
-
-
-class _Ports:
-    """``block.inputs`` / ``block.outputs``: on the class, the declarations; on an instance,
-    the concrete ports (families expanded). A non-data descriptor: an instance that assigns
-    its own tuple (the FMU block, whose ports come from a model description) overrides it."""
-
-    def __init__(self, attr: str) -> None:
-        self.attr = attr
-
-    def __get__(self, obj: Any, owner: type) -> tuple[Any, ...]:
-        decls = getattr(owner, self.attr)
-        return decls if obj is None else _expand(obj, decls)
-
-
 class Block:
     """Base class of every block; see the module docstring for how to write one.
 
@@ -209,8 +104,8 @@ class Block:
 
     _input_decls: tuple[Input | Inputs, ...] = ()
     _output_decls: tuple[Output | Outputs, ...] = ()
-    inputs = _Ports("_input_decls")
-    outputs = _Ports("_output_decls")
+    inputs = Ports("_input_decls")
+    outputs = Ports("_output_decls")
     #: Number of event indicators (zero-crossing guards) of a continuous block; see `events`.
     n_events: int = 0
     #: Attributes (floats or float arrays) that the symbolic methods read as ``self.<name>``
@@ -219,6 +114,10 @@ class Block:
     #: (docs/compiled.md, "Tunable parameters"). Structural attributes (sizes, periods,
     #: flags that change the graph) are never tunable.
     tunable: ClassVar[tuple[str, ...]] = ()
+    #: The named tuple of the declared inputs (`blocks.named`; None with a port family).
+    _input_type: ClassVar[type | None] = None
+    #: The block's named state class (`blocks.named.State`), None when it declares none.
+    state_type: ClassVar[type | None] = None
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -230,8 +129,14 @@ class Block:
                     ins[key] = val
                 elif isinstance(val, (Output, Outputs)):
                     outs[key] = val
+        for key, val in list(vars(cls).items()):
+            if named.is_state_type(val):  # picklable by name: Block.<attribute>
+                val.__module__, val.__qualname__ = cls.__module__, f"{cls.__qualname__}.{key}"
+                cls.state_type = val
         cls._input_decls = tuple(ins.values())
         cls._output_decls = tuple(outs.values())
+        cls._input_type = None if any(isinstance(d, Inputs) for d in ins.values()) else \
+            named.make_input_type(cls, tuple(ins))
 
     def __init__(self, *, period: Any = None) -> None:
         self.period: Fraction | None = None if period is None else as_period(
@@ -260,17 +165,21 @@ class Block:
 
     # -- the symbolic form (compiled mode, docs/compiled.md) ---------------------------------
     # The same three equations with CasADi arguments: ``t`` a scalar, ``x`` the state from
-    # `symbolic_state` as a column (None when the block has none), ``u`` the inputs as
-    # columns (a port of shape (r, c) comes flattened row by row). Return CasADi expressions
-    # (or numbers) of the declared sizes. A block whose numeric method is plain arithmetic
-    # that CasADi symbols support says so by ``symbolic_update = update``.
+    # `symbolic_state` as a column (a named state: the same named tuple as the numeric
+    # one, its parts of their shapes; None when the block has none), ``u`` the inputs'
+    # named tuple (columns; a port of shape (r, c) an r x c matrix). Return CasADi
+    # expressions (or numbers) of the declared sizes. Equations written once for both
+    # paths: `blocks.xp` (docs/writing_blocks.md, "One source for both paths").
     #: Why the symbolic output can be non-finite (a `LookupTable` query out of range, which the
     #: numeric block refuses); the compiled runner checks such outputs, logged or not.
     symbolic_failure: str | None = None
 
     def symbolic_state(self) -> np.ndarray | None:
-        """The initial state as one flat float vector for the symbolic form; None if none."""
+        """The initial state as one flat float vector for the symbolic form (a named state
+        part after part, `blocks.named.flatten_state`); None if none."""
         x0 = self.initial_state()
+        if self.state_type is not None and isinstance(x0, self.state_type):
+            return named.flatten_state(x0)
         return None if x0 is None else np.asarray(x0, dtype=float).ravel()
 
     def symbolic_state_at(self, u0: list[np.ndarray]) -> np.ndarray | None:
@@ -387,6 +296,12 @@ class Block:
         default) makes it an error (`diagrams.UnconnectedInputError`); an FMU block gives its
         variables' start values, as FMI masters use them (`diagrams.wiring`)."""
         return None
+
+    def input_tuple(self, *values: Any, **by_name: Any) -> tuple[Any, ...]:
+        """The inputs as the simulator hands them to ``output``/``update``/``derivative``: the
+        block's named tuple (`blocks.named`), for calling those methods directly
+        (``pid.output(0.0, x, pid.input_tuple(e=np.ones(1)))``)."""
+        return named.input_type(self)(*values, **by_name)
 
     def input_port(self, name: str) -> Input:
         """The input declaration named ``name`` (KeyError naming the choices otherwise)."""

@@ -11,17 +11,21 @@ block writer (or a test) sees at once whether, and where, a block fails to trace
 from __future__ import annotations
 
 import contextlib
+import inspect
 import warnings
+from collections import namedtuple
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
+from . import named
 from .core import Block, NotTraceableError, ParameterError
+from .named import shaped_port
 
 __all__ = ["column", "traced", "check_traceable", "SYMBOLIC_TYPES", "tunable_shape",
-           "tunable_value", "tunable_symbols", "has_stream"]
+           "tunable_value", "tunable_symbols", "has_stream", "parameter_tuple", "takes_parameters"]
 
 #: CasADi symbolic types a symbolic method may receive.
 SYMBOLIC_TYPES = (ca.SX, ca.MX)
@@ -212,28 +216,72 @@ def check_traceable(block: Block, u0: list[np.ndarray] | None = None,
     if stream:
         extra.append(("stream", ca.SX.sym("w", stream)))
         block.stream_value = extra[-1][1]
+    explicit = takes_parameters(block)
     try:
-        with tunable_symbols(block, tunable, extra[0][1]) if tunable else \
+        with tunable_symbols(block, tunable, extra[0][1]) if tunable and not explicit else \
                 contextlib.nullcontext():
-            return _symbolic_functions(block, x0, extra)
+            return _symbolic_functions(block, x0, extra, tunable if explicit else None)
     finally:
         if stream:
             del block.stream_value
 
 
-def _symbolic_functions(block: Block, x0: np.ndarray | None, extra: list[tuple[str, Any]]
-                        ) -> dict[str, ca.Function]:
-    """`check_traceable`'s Functions, the ``extra`` (name, symbol) pairs last inputs."""
+def takes_parameters(block: Block) -> bool:
+    """True when the block's symbolic methods take its tunable parameters as the argument
+    ``p`` (`parameter_tuple`) rather than reading them off ``self``, where the compiled mode
+    then sets them to symbols for the trace (the older way, `tunable_symbols`)."""
+    cls = type(block)
+    return bool(cls.tunable) and any(
+        "p" in inspect.signature(getattr(cls, m)).parameters
+        for m in ("symbolic_output", "symbolic_update", "symbolic_derivative")
+        if getattr(cls, m) is not getattr(Block, m))
+
+
+def parameter_tuple(block: Block, traced_attrs: Sequence[str] | None = None,
+                    p: Any = None) -> Any:
+    """The block's tunable parameters as a named tuple (fields: its `Block.tunable` names):
+    the ``traced_attrs`` are slices of the symbol ``p`` (matrices for 2-D attributes, in
+    the order of ``traced_attrs``, each flattened row by row), the others their values."""
+    names = type(block).tunable
+    values = {a: getattr(block, a) for a in names}
+    at = 0
+    for a in traced_attrs or ():
+        shape = tunable_shape(block, a)
+        n = int(np.prod(shape))
+        values[a] = shaped_port(p[at:at + n], shape)
+        at += n
+    return parameter_type(type(block))(**values)
+
+
+def parameter_type(cls: type) -> type:
+    """The named-tuple class of a block class's tunable parameters (made once)."""
+    own = cls.__dict__.get("_parameter_type")
+    if own is None:
+        own = namedtuple(f"{cls.__name__}Parameters", cls.tunable)
+        cls._parameter_type = own
+    return own
+
+
+def _symbolic_functions(block: Block, x0: np.ndarray | None, extra: list[tuple[str, Any]],
+                        traced_attrs: Sequence[str] | None) -> dict[str, ca.Function]:
+    """`check_traceable`'s Functions, the ``extra`` (name, symbol) pairs last inputs; with
+    ``traced_attrs`` (not None) the methods get the parameters as ``p`` (`parameter_tuple`)."""
     t = ca.SX.sym("t")
     x = None if x0 is None else ca.SX.sym("x", x0.size)
-    us = [ca.SX.sym(f"u_{p.name}", n) for p, n in zip(block.inputs,
-                                                      _port_sizes(block, block.inputs),
-                                                      strict=True)]
+    shapes = [block.port_shape(p) for p in block.inputs]
+    us = [ca.SX.sym(f"u_{p.name}", int(np.prod(s))) for p, s in zip(block.inputs, shapes,
+                                                                      strict=True)]
     args = [t, ca.SX(0, 1) if x is None else x, *us] + [sym for _, sym in extra]
     names = ["t", "state", *[f"in_{p.name}" for p in block.inputs]] + [n for n, _ in extra]
+    u = named.input_type(block)(*(named.shaped_port(v, s) for v, s in zip(us, shapes,
+                                                                        strict=True)))
+    parts = _state_shapes(block, x0)
+    xs = x if parts is None or x is None else named.unflatten_state(block.state_type, parts, x)
+    kw = {} if traced_attrs is None else {"p": parameter_tuple(block, traced_attrs, extra[0][1]
+                                                               if traced_attrs else None)}
     out: dict[str, ca.Function] = {}
     if block.outputs:
-        ys = block.symbolic_output(t, x, us)
+        ys = block.symbolic_output(t, xs, u, **kw)
         ys = (ys,) if len(block.outputs) == 1 else tuple(ys)
         cols = [column(y, n, f"block {block.name!r} output {p.name!r}")
                 for y, p, n in zip(ys, block.outputs, _port_sizes(block, block.outputs),
@@ -244,7 +292,25 @@ def _symbolic_functions(block: Block, x0: np.ndarray | None, extra: list[tuple[s
     if x is not None:
         what = "derivative" if block.is_continuous else "update"
         fn = block.symbolic_derivative if block.is_continuous else block.symbolic_update
-        nxt = column(fn(t, x, us), x0.size, f"block {block.name!r} {what}")
+        got = fn(t, xs, u, **kw)
+        where = f"block {block.name!r} {what}"
+        if parts is not None and isinstance(got, tuple):  # a named state, part after part
+            got = ca.vertcat(*(column(v, int(np.prod(s)), f"{where} {f!r}")
+                               for v, s, f in zip(got, parts, block.state_type._fields,
+                                                  strict=True)))
+        nxt = column(got, x0.size, where)
         out[what] = ca.Function(what, args, [nxt], names, [what])
         _refuse_nan_constants(block, what, out[what])
     return out
+
+
+def _state_shapes(block: Block, x0: np.ndarray | None) -> list[tuple[int, ...]] | None:
+    """The shapes of the parts of the block's named state (`blocks.named.State`), read off its
+    numeric initial state, when that is one and its parts fill the symbolic state ``x0``."""
+    if block.state_type is None or x0 is None:
+        return None
+    num = block.initial_state()
+    if not isinstance(num, block.state_type):
+        return None
+    shapes = [np.shape(v) for v in num]
+    return shapes if sum(int(np.prod(s)) for s in shapes) == x0.size else None

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from blocks.core import StopSimulation
+from blocks.named import as_named_state
 
 from .errors import NonFiniteValueError
 from .integration import ContinuousStep
@@ -185,7 +186,7 @@ class Context:
             self.vals[i] = v
         for bi, x in enumerate(tree["states"]):
             if bi not in self.cslices:
-                self.states[bi] = x
+                self.states[bi] = as_named_state(plan.entries[bi].block, x)
         self.X = tree["X"]
         for bi, sl in self.cslices.items():
             self.states[bi] = self.X[sl]

@@ -91,7 +91,7 @@ def _check_declared_feedthrough(ctx: Context, e: Entry, ys: tuple[Any, ...]) -> 
     state_only = [j for j, p in enumerate(e.block.outputs) if not p.feedthrough]
     if not e.idx or not state_only:
         return
-    shifted = tuple(np.asarray(ctx.vals[i], dtype=float) * 1.25 + 0.5 for i in e.idx)
+    shifted = e.named(*(np.asarray(ctx.vals[i], dtype=float) * 1.25 + 0.5 for i in e.idx))
     y2 = e.out(0.0, ctx.states[e.bi], shifted)
     y2s = (y2,) if e.no == 1 else tuple(y2)
     for j in state_only:

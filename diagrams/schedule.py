@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from blocks.core import Block, as_period
+from blocks.named import input_type
 
 from .errors import DiagramError
 from .flat import FlatDiagram, LeafPort
@@ -36,13 +37,17 @@ FINE_BASE = 100  # a base tick this many times below the smallest period is repo
 _serial = itertools.count()
 
 
-def _getter(idx: tuple[int, ...]) -> Callable[[list[Any]], tuple[Any, ...]]:
+def _getter(idx: tuple[int, ...], named: type) -> Callable[[list[Any]], tuple[Any, ...]]:
+    """vals -> the block's inputs as its named tuple (`blocks.named`), built by C calls."""
+    new = tuple.__new__
     if len(idx) >= 2:
-        return itemgetter(*idx)
+        get = itemgetter(*idx)
+        return lambda v: new(named, get(v))
     if len(idx) == 1:
         i = idx[0]
-        return lambda v: (v[i],)
-    return lambda v: ()
+        return lambda v: new(named, (v[i],))
+    empty = named()
+    return lambda v: empty
 
 
 class Entry:
@@ -56,6 +61,8 @@ class Entry:
         Full dotted name of the block.
     idx : tuple of int
         Value slots of the block's inputs, in port order.
+    named : type
+        The named tuple the block's inputs are handed in (`blocks.named.input_type`).
     o0, no : int
         First value slot of the block's outputs, and their number.
     stride : int
@@ -65,11 +72,13 @@ class Entry:
         discrete state) and ``derivative``.
     """
 
-    __slots__ = ("bi", "name", "block", "out", "upd", "der", "idx", "get", "o0", "no", "stride")
+    __slots__ = ("bi", "name", "block", "out", "upd", "der", "idx", "named", "get", "o0", "no",
+                 "stride")
 
     def __init__(self, bi: int, name: str, block: Block, idx: tuple[int, ...], o0: int) -> None:
         self.bi, self.name, self.block, self.idx, self.o0 = bi, name, block, idx, o0
-        self.get = _getter(idx)  # vals -> the block's inputs (a tuple), no per-call list
+        self.named = input_type(block)
+        self.get = _getter(idx, self.named)  # vals -> the block's inputs, no per-call list
         self.no = len(block.outputs)
         self.out = block.output if self.no else None
         self.upd = block.update if block.has_update else None
@@ -265,19 +274,22 @@ def compile_tick(pattern: Pattern, refs: dict[int, list[Any]], freeze: frozenset
     """Compile a schedule pattern into one straight-line Python function.
 
     For every block of the pattern in order it does what a generic loop would: gather the
-    inputs by fixed slot indices, call ``output``, store the outputs, mark the arrays that
-    other blocks read as read-only (``freeze``: the output slots other blocks read), log one
-    reference (``refs``: the reference lists of the logged blocks); then every ``update``.
+    inputs by fixed slot indices into the block's named tuple, call ``output``, store the
+    outputs, mark the arrays that other blocks read as read-only (``freeze``: the output slots
+    other blocks read), log one reference (``refs``: the reference lists of the logged
+    blocks); then every ``update``.
     Unrolled, there is no per-block loop or attribute lookup left. The source is registered
     with `linecache` under ``<smcosim tick NNN: label>`` (dropped with the function).
     """
     outs, upds = pattern
-    env: dict[str, Any] = {"setflags": np.ndarray.setflags}
+    env: dict[str, Any] = {"setflags": np.ndarray.setflags, "new": tuple.__new__}
     src = ["def tick(t, vals, states, counts):"]
     lines: list[tuple[Entry, str] | None] = [None]
     for j, e in enumerate(list(outs) + list(upds)):
-        ins = ", ".join(f"vals[{i}]" for i in e.idx)
-        ins = f"({ins},)" if len(e.idx) == 1 else f"({ins})"
+        ins = f"in_{_ident(e.name)}"  # the block's named tuple of inputs (blocks.named)
+        env[ins] = e.named() if not e.idx else e.named
+        if e.idx:
+            ins = f"new({ins}, ({', '.join(f'vals[{i}]' for i in e.idx)},))"
         fn = f"{'out' if j < len(outs) else 'upd'}_{_ident(e.name)}"
         if j >= len(outs):
             env[fn] = e.upd

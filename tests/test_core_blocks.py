@@ -79,12 +79,12 @@ def test_time_function():
 # ------------------------------------------------------------------ arithmetic
 def test_gain_scalar_and_matrix():
     g = Gain(2.5, n=3)
-    assert np.array_equal(g.output(0.0, None, [np.array([1.0, -2.0, 4.0])]), [2.5, -5.0, 10.0])
+    assert np.array_equal(g.output(0.0, None, g.input_tuple(np.array([1.0, -2.0, 4.0]))), [2.5, -5.0, 10.0])
     assert shapes(g) == ([(3,)], [(3,)]) and ft(g)
     K = np.array([[1.0, 2.0, 3.0], [0.0, -1.0, 0.5]])
     gm = Gain(K, period=0.01)
     u = np.array([1.0, 2.0, -2.0])
-    assert np.array_equal(gm.output(0.0, None, [u]), [-1.0, -3.0])
+    assert np.array_equal(gm.output(0.0, None, gm.input_tuple(u)), [-1.0, -3.0])
     assert shapes(gm) == ([(3,)], [(2,)])
     for bad, name in ((math.nan, "'k'"), (np.ones((2, 2, 2)), "'k'"), (np.ones(3), "'k'")):
         with pytest.raises(ParameterError, match=name):

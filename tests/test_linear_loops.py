@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from blocks import FunctionBlock
+from blocks.named import flatten_state
 from diagrams import Diagram
 from diagrams.cases.panda.params import PandaParams, panda_task
 from diagrams.cases.section7.params import Section7Params, section7_models
@@ -88,7 +89,7 @@ def test_tutorial_loop_equals_python_controls_linearize_of_an_equivalent_system(
     assert list(sys.input_labels) == ["ramp/y@0", "ramp/y@1"]
     motor, sensor, filt = d.blocks["motor"], d.blocks["sensor"], d.blocks["filt"]
     err, pid = d.blocks["ctrl"].blocks["err"], d.blocks["ctrl"].blocks["pid"]
-    h, n_pid = 0.001, op.states["ctrl.pid"].size
+    h, n_pid = 0.001, flatten_state(op.states["ctrl.pid"]).size
 
     def rk4(x, u):
         f = [lambda x_: motor.derivative(0.0, x_, [u])]
@@ -100,7 +101,7 @@ def test_tutorial_loop_equals_python_controls_linearize_of_an_equivalent_system(
 
     def ticks(t, x, u):
         xm = x[:2]
-        xp = x[2:2 + n_pid].reshape(np.shape(pid.initial_state()))
+        xp = pid.X(*np.split(x[2:2 + n_pid], 3))  # the named state (i, e_prev, d_prev)
         xf = x[2 + n_pid:].reshape(np.shape(filt.initial_state()))
         ys, xs = [], []
         f0 = None
@@ -112,13 +113,14 @@ def test_tutorial_loop_equals_python_controls_linearize_of_an_equivalent_system(
                 f0 = filt.output(tj, xf, [s0])
                 xf = filt.update(tj, xf, [s0])
             e = err.output(tj, None, [np.array([u[j]]), f0])
-            v = pid.output(tj, xp, [e])[0]
-            xp = pid.update(tj, xp, [e])
+            v = pid.output(tj, xp, pid.input_tuple(e))[0]
+            xp = pid.update(tj, xp, pid.input_tuple(e))
             xm = rk4(xm, v)
-            xs = np.concatenate([xm, xp.ravel(), np.ravel(xf)])
+            xs = np.concatenate([xm, flatten_state(xp), np.ravel(xf)])
         return xs, np.concatenate(ys)
 
-    x0 = np.concatenate([np.ravel(op.states[b]) for b in ("motor", "ctrl.pid", "filt")])
+    x0 = np.concatenate([np.ravel(op.states["motor"]), flatten_state(op.states["ctrl.pid"]),
+                         np.ravel(op.states["filt"])])
     nl = ct.nlsys(lambda t, x, u, params: ticks(t, x, u)[0],
                   lambda t, x, u, params: ticks(t, x, u)[1], dt=0.002, states=x0.size,
                   inputs=2, outputs=2)

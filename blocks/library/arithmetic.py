@@ -8,6 +8,7 @@ import casadi as ca
 import numpy as np
 
 from ..core import Block, Input, Inputs, Output, ParameterError, check_array, check_size
+from ..xp import NUMPY, Namespace, symbolic
 
 __all__ = ["Gain", "Sum", "Product"]
 
@@ -43,12 +44,11 @@ class Gain(Block):
                                  f"got shape {k.shape}")
         self.k = k if self._mat else float(k)
 
-    def output(self, t: float, x: None, u: list[np.ndarray]) -> np.ndarray:
-        return self.k @ u[0] if self._mat else self.k * u[0]
+    def output(self, t: float, x: None, u: Any, xp: Namespace = NUMPY, p: Any = None) -> Any:
+        k = self.k if p is None else p.k  # p: the compiled mode's (blocks.xp)
+        return k @ u.u if self._mat else k * u.u
 
-    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
-        k = self.k if isinstance(self.k, (ca.SX, ca.MX)) else ca.DM(self.k)  # a tunable symbol
-        return ca.mtimes(k, u[0]) if self._mat else k * u[0]
+    symbolic_output = symbolic(output)
 
 
 class Sum(Block):

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import casadi as ca
 import numpy as np
 
 from ..core import (
@@ -19,19 +18,13 @@ from ..core import (
     check_positive,
     check_size,
 )
+from ..named import State
+from ..xp import NUMPY, Namespace, symbolic
 
 __all__ = ["PID"]
 
 #: The anti-windup schemes of `PID`.
 ANTI_WINDUP = ("clamping", "back_calculation", "none")
-
-#: The elementwise operations of the PID law, on arrays and on CasADi symbols: the law is
-#: written once (`PID._terms`, `PID._next`) and serves the numeric and the symbolic form.
-_NUMPY = {"min": np.minimum, "max": np.maximum, "where": np.where, "sign": np.sign,
-          "and": np.logical_and, "ne": np.not_equal}
-_CASADI = {"min": ca.fmin, "max": ca.fmax, "where": ca.if_else, "sign": ca.sign,
-           "and": ca.logic_and, "ne": lambda a, b: a != b}
-
 
 class PID(Block):
     r"""Discrete PID in parallel form, u = kp e + i + d, with output limits and anti-windup.
@@ -133,48 +126,41 @@ class PID(Block):
         Ti = self.kp / self.ki
         return math.sqrt(Ti * self.kd / self.kp) if self.kd > 0 else Ti
 
-    def initial_state(self) -> np.ndarray:
-        """Rows: the integral term i, the previous error e_{k-1} and derivative term d_{k-1}
-        (zero: the transfer function's initial rest)."""
-        return np.vstack([self.x0, np.zeros(self.n), np.zeros(self.n)])
+    #: The state: the integral term i, the previous error e_{k-1} and derivative term d_{k-1}.
+    X = State("i", "e_prev", "d_prev")
 
-    def _terms(self, i: Any, e_prev: Any, d_prev: Any, e: Any, op: dict[str, Any]
-               ) -> tuple[Any, Any, Any]:
-        """(d_k, v_k unsaturated sum, u_k saturated) from the state rows and the error."""
-        d = self._dpole * d_prev + self.kd / (self.Tf + self.T) * (e - e_prev)
-        v = self.kp * e + i + d
-        return d, v, op["min"](op["max"](v, self.u_min), self.u_max)
+    def initial_state(self) -> Any:
+        """(i_0, e_{-1} = 0, d_{-1} = 0): zero but the integral, the transfer function's
+        initial rest."""
+        return self.X(self.x0, np.zeros(self.n), np.zeros(self.n))
 
-    def _next(self, i: Any, e: Any, v: Any, y: Any, op: dict[str, Any]) -> Any:
+    # The law is written once (numeric: xp=NUMPY and the block's own gains; symbolic: xp =
+    # CASADI and the gains p of the compiled mode, blocks.xp).
+    def _terms(self, x: Any, e: Any, p: Any, xp: Namespace) -> tuple[Any, Any, Any]:
+        """(d_k, v_k unsaturated sum, u_k saturated) from the state and the error."""
+        d = self._dpole * x.d_prev + p.kd / (self.Tf + self.T) * (e - x.e_prev)
+        v = p.kp * e + x.i + d
+        return d, v, xp.minimum(xp.maximum(v, self.u_min), self.u_max)
+
+    def _next(self, i: Any, e: Any, v: Any, y: Any, p: Any, xp: Namespace) -> Any:
         """i_{k+1}: the integral advanced by T ki e_k, with the anti-windup."""
-        rate = self.ki * e
+        rate = p.ki * e
         if self.anti_windup == "clamping":
-            pushing = op["and"](op["ne"](y, v), op["sign"](rate) == op["sign"](v - y))
-            rate = op["where"](pushing, 0.0, rate)
+            pushing = xp.logical_and(xp.not_equal(y, v), xp.sign(rate) == xp.sign(v - y))
+            rate = xp.where(pushing, 0.0, rate)
         elif self.anti_windup == "back_calculation":
             rate = rate + (y - v) / self.Tt
         return i + self.T * rate
 
-    def output(self, t: float, x: np.ndarray, u: list[np.ndarray]
-               ) -> tuple[np.ndarray, np.ndarray]:
-        _, v, y = self._terms(x[0], x[1], x[2], u[0], _NUMPY)
-        return y, (y != v).astype(float)
+    def output(self, t: float, x: Any, u: Any, xp: Namespace = NUMPY, p: Any = None
+               ) -> tuple[Any, Any]:
+        _, v, y = self._terms(x, u.e, self if p is None else p, xp)
+        return y, xp.as_float(xp.not_equal(y, v))
 
-    def update(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
-        e = u[0]
-        d, v, y = self._terms(x[0], x[1], x[2], e, _NUMPY)
-        return np.vstack([self._next(x[0], e, v, y, _NUMPY), e, d])
+    def update(self, t: float, x: Any, u: Any, xp: Namespace = NUMPY, p: Any = None) -> Any:
+        p = self if p is None else p
+        d, v, y = self._terms(x, u.e, p, xp)
+        return self.X(self._next(x.i, u.e, v, y, p, xp), u.e, d)
 
-    # symbolic form: the state rows (i, e_{k-1}, d_{k-1}) flattened, n values each
-    def _rows(self, x: Any) -> tuple[Any, Any, Any]:
-        n = self.n
-        return x[:n], x[n:2 * n], x[2 * n:]
-
-    def symbolic_output(self, t: Any, x: Any, u: list[Any]) -> tuple[Any, Any]:
-        _, v, y = self._terms(*self._rows(x), u[0], _CASADI)
-        return y, ca.if_else(y != v, 1.0, 0.0)
-
-    def symbolic_update(self, t: Any, x: Any, u: list[Any]) -> Any:
-        i, e_prev, d_prev = self._rows(x)
-        d, v, y = self._terms(i, e_prev, d_prev, u[0], _CASADI)
-        return ca.vertcat(self._next(i, u[0], v, y, _CASADI), u[0], d)
+    symbolic_output = symbolic(output)
+    symbolic_update = symbolic(update)

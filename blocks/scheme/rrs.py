@@ -225,11 +225,11 @@ class RRSSwitchingLaw(BoundReporting, Block):
 
     def _symbolic_terms(self, u: list[Any]) -> tuple[Any, ...]:
         """(B^T k, φ, amplitude bound, transversal, exact bound, feasible) in CasADi."""
-        B = ca.reshape(u[2], self.n, self.n).T  # matrix ports arrive row by row
+        B = u[2]  # a matrix port arrives as the matrix
         _, _, phi, _, k = self.cset._eval(u[0], u[1])  # the same CasADi function
         if not self.check_bound:
             return ca.mtimes(B.T, k), phi, 0.0, 1.0, 0.0, 1.0
-        jpinv = ca.reshape(u[3], self.m, self.n).T
+        jpinv = u[3]
         F, gram, active = self._bound._f(u[0], u[1], B, ca.mtimes(jpinv, u[4]), u[5])
         # rank B <= n - m (its columns beyond the degrees of redundancy are zero): with more
         # active constraints the projected Gram matrix is singular, and the numeric
@@ -258,6 +258,5 @@ class RedundancyResolution(Block):
         return u[2].dot(u[0]) + u[3].dot(u[1])
 
     def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
-        jpinv = ca.reshape(u[2], self.m, self.n).T  # matrix ports arrive row by row
-        B = ca.reshape(u[3], self.n, self.n).T
+        jpinv, B = u[2], u[3]  # matrix ports arrive as matrices
         return ca.mtimes(jpinv, u[0]) + ca.mtimes(B, u[1])

@@ -9,7 +9,9 @@ from typing import Any
 
 import numpy as np
 
-from ..flat import FlatDiagram
+from blocks.named import flatten_state
+
+from ..flat import FlatDiagram (Named inputs and states (blocks.named): every block gets its inputs as a named tuple generated from its declared ports (u.q, still a tuple; the compiled tick builds it with tuple.__new__), a state declared with State(...) is one named tuple in both paths (the symbolic form gets its parts shaped, returns it, the framework flattens it part after part), matrix ports reach the symbolic form as matrices; tunable parameters passed to symbolic methods that take p (blocks.symbolic.parameter_tuple) instead of setattr; blocks.xp: NUMPY/CASADI namespaces and symbolic() for equations written once; Gain and PID written once; port declarations moved to blocks/ports.py (core.py 412 -> 327 lines); bench/single_source.py)
 from .evaluate import Equations
 from .signals import LinearizationError, OperatingPoint
 
@@ -23,8 +25,9 @@ def _state_size(fns: dict[str, Any]) -> int:
 
 def symbolic_layout(block: Any, x: Any, size: int) -> np.ndarray:
     """A block's numeric state ``x`` (as the simulator holds it) in its symbolic layout of
-    ``size`` values: the block's own ``symbolic_state_from(x)`` when it defines one, else
-    ``x`` flattened when that has the size.
+    ``size`` values: the block's own ``symbolic_state_from(x)`` when it defines one, a named
+    state part after part (`blocks.named.flatten_state`), else ``x`` flattened when that has
+    the size.
 
     Raises
     ------
@@ -34,6 +37,8 @@ def symbolic_layout(block: Any, x: Any, size: int) -> np.ndarray:
     conv = getattr(block, "symbolic_state_from", None)
     if callable(conv):
         v = np.asarray(conv(x), float).ravel()
+    elif block.state_type is not None and isinstance(x, block.state_type):
+        v = flatten_state(x)  # a named state: part after part, as the symbolic one
     else:
         try:
             v = np.asarray(x, float).ravel()
