@@ -277,11 +277,17 @@ def _symbolic_functions(block: Block, x0: np.ndarray | None, extra: list[tuple[s
                                                                         strict=True)))
     parts = _state_shapes(block, x0)
     xs = x if parts is None or x is None else named.unflatten_state(block.state_type, parts, x)
-    kw = {} if traced_attrs is None else {"p": parameter_tuple(block, traced_attrs, extra[0][1]
-                                                               if traced_attrs else None)}
+    p = None if traced_attrs is None else parameter_tuple(
+        block, traced_attrs, extra[0][1] if traced_attrs else None)
+
+    def call(fn: Any) -> Any:
+        if p is not None and "p" in inspect.signature(fn).parameters:
+            return fn(t, xs, u, p=p)
+        return fn(t, xs, u)
+
     out: dict[str, ca.Function] = {}
     if block.outputs:
-        ys = block.symbolic_output(t, xs, u, **kw)
+        ys = call(block.symbolic_output)
         ys = (ys,) if len(block.outputs) == 1 else tuple(ys)
         cols = [column(y, n, f"block {block.name!r} output {p.name!r}")
                 for y, p, n in zip(ys, block.outputs, _port_sizes(block, block.outputs),
@@ -292,7 +298,7 @@ def _symbolic_functions(block: Block, x0: np.ndarray | None, extra: list[tuple[s
     if x is not None:
         what = "derivative" if block.is_continuous else "update"
         fn = block.symbolic_derivative if block.is_continuous else block.symbolic_update
-        got = fn(t, xs, u, **kw)
+        got = call(fn)
         where = f"block {block.name!r} {what}"
         if parts is not None and isinstance(got, tuple):  # a named state, part after part
             got = ca.vertcat(*(column(v, int(np.prod(s)), f"{where} {f!r}")

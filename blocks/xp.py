@@ -43,6 +43,8 @@ class Namespace:
         A 0/1 condition as floats (``cond.astype(float)``; CasADi's already is).
     dot, norm : callable
         Inner product of two vectors, Euclidean norm of one.
+    matmul : callable
+        Matrix times matrix or vector (``np.dot``, ``ca.mtimes``).
     concat : callable
         Vectors one after the other (``np.concatenate``, ``ca.vertcat``).
     zeros : callable
@@ -64,7 +66,8 @@ NUMPY = Namespace(
     "numpy", minimum=np.minimum, maximum=np.maximum, where=np.where, sign=np.sign,
     abs=np.abs, sqrt=np.sqrt, sin=np.sin, cos=np.cos, logical_and=np.logical_and,
     logical_or=np.logical_or, not_equal=np.not_equal, as_float=lambda c: c.astype(float),
-    dot=np.dot, norm=np.linalg.norm, concat=lambda *v: np.concatenate(v), zeros=np.zeros,
+    dot=np.dot, matmul=np.dot, norm=np.linalg.norm, concat=lambda *v: np.concatenate(v),
+    zeros=np.zeros,
     const=lambda v: v,
 )
 
@@ -73,7 +76,8 @@ CASADI = Namespace(
     where=lambda c, a, b: ca.if_else(c, a, b), sign=ca.sign, abs=ca.fabs, sqrt=ca.sqrt,
     sin=ca.sin, cos=ca.cos, logical_and=ca.logic_and, logical_or=ca.logic_or,
     not_equal=lambda a, b: a != b, as_float=lambda c: ca.if_else(c, 1.0, 0.0),
-    dot=ca.dot, norm=ca.norm_2, concat=lambda *v: ca.vertcat(*v), zeros=ca.DM.zeros,
+    dot=ca.dot, matmul=lambda a, b: ca.mtimes(ca.DM(a) if isinstance(a, np.ndarray) else a, b),
+    norm=ca.norm_2, concat=lambda *v: ca.vertcat(*v), zeros=ca.DM.zeros,
     const=lambda v: ca.DM(v),
 )
 

@@ -59,7 +59,7 @@ def run_on(block, signal, t_end: float, period: float, n: int = 1):
 # ------------------------------------------------------------------ sources
 def test_constant():
     c = Constant([1.0, -2.0, 3.5])
-    assert np.array_equal(c.output(7.0, None, []), [1.0, -2.0, 3.5])
+    assert np.array_equal(c.output(7.0, None, c.input_tuple()), [1.0, -2.0, 3.5])
     assert shapes(c) == ([], [(3,)]) and not ft(c) and c.is_continuous
     assert np.array_equal(Constant(4.0).output(0.0, None, []), [4.0])
     with pytest.raises(ParameterError, match="'value'"):
@@ -68,7 +68,7 @@ def test_constant():
 
 def test_time_function():
     f = TimeFunction(lambda t: [math.sin(t), t * t], n=2, period=0.01)
-    assert np.array_equal(f.output(0.5, None, []), [math.sin(0.5), 0.25])
+    assert np.array_equal(f.output(0.5, None, f.input_tuple()), [math.sin(0.5), 0.25])
     assert shapes(f) == ([], [(2,)]) and not ft(f) and not f.is_continuous
     with pytest.raises(ParameterError, match="'fn'"):
         TimeFunction(3.0)
@@ -79,7 +79,8 @@ def test_time_function():
 # ------------------------------------------------------------------ arithmetic
 def test_gain_scalar_and_matrix():
     g = Gain(2.5, n=3)
-    assert np.array_equal(g.output(0.0, None, g.input_tuple(np.array([1.0, -2.0, 4.0]))), [2.5, -5.0, 10.0])
+    y = g.output(0.0, None, g.input_tuple(np.array([1.0, -2.0, 4.0])))
+    assert np.array_equal(y, [2.5, -5.0, 10.0])
     assert shapes(g) == ([(3,)], [(3,)]) and ft(g)
     K = np.array([[1.0, 2.0, 3.0], [0.0, -1.0, 0.5]])
     gm = Gain(K, period=0.01)
@@ -124,21 +125,22 @@ def test_product():
 
 def test_saturation():
     s = Saturation([-1.0, 0.0], [1.0, 0.5], n=2)
-    assert np.array_equal(s.output(0.0, None, [np.array([-3.0, 0.2])]), [-1.0, 0.2])
-    assert np.array_equal(s.output(0.0, None, [np.array([0.3, 9.0])]), [0.3, 0.5])
+    assert np.array_equal(s.output(0.0, None, s.input_tuple(np.array([-3.0, 0.2]))), [-1.0, 0.2])
+    assert np.array_equal(s.output(0.0, None, s.input_tuple(np.array([0.3, 9.0]))), [0.3, 0.5])
     assert ft(s)
     with pytest.raises(ParameterError, match="lower <= upper"):
         Saturation(1.0, -1.0)
     with pytest.raises(ParameterError, match="Saturation: parameter 'lower'.*NaN"):
         Saturation(math.nan, 1.0)
-    assert Saturation(-math.inf, 1.0).output(0.0, None, [np.array([-9.0])])[0] == -9.0
+    one_sided = Saturation(-math.inf, 1.0)
+    assert one_sided.output(0.0, None, one_sided.input_tuple(np.array([-9.0])))[0] == -9.0
     with pytest.raises(ParameterError, match="'n'"):
         Saturation(0.0, 1.0, n=-2)
 
 
 def test_relay():
     r = Relay(threshold=0.5, on=2.0, off=-1.0)
-    out = [r.output(0.0, None, [np.array([v])])[0] for v in (0.0, 0.4999, 0.5, 3.0)]
+    out = [r.output(0.0, None, r.input_tuple(np.array([v])))[0] for v in (0.0, 0.4999, 0.5, 3.0)]
     assert out == [-1.0, -1.0, 2.0, 2.0]  # u >= threshold switches on
     assert ft(r)
     for name in ("threshold", "on", "off"):
@@ -181,7 +183,7 @@ def test_zero_order_hold_and_unit_delay():
     T = 0.01
     z = ZeroOrderHold(n=2, period=T)
     u = np.array([1.0, 2.0])
-    y = z.output(0.0, None, [u])
+    y = z.output(0.0, None, z.input_tuple(u))
     assert np.array_equal(y, u) and y is not u and ft(z)
     t, u, y = run_on(UnitDelay(x0=7.0, period=T), lambda t: 3.0 * t, 0.05, T)
     assert np.array_equal(y[:, 0], np.concatenate([[7.0], u[:-1, 0]]))
@@ -202,8 +204,8 @@ def test_state_space():
     D = np.array([[0.0], [0.5]])
     ss = StateSpace((A, B, C, D), x0=[1.0, -1.0])
     x, u = np.array([0.3, -0.2]), np.array([2.0])
-    assert np.allclose(ss.derivative(0.0, x, [u]), A @ x + B @ u, rtol=1e-15)
-    assert np.allclose(ss.output(0.0, x, [u]), C @ x + D @ u, rtol=1e-15)
+    assert np.allclose(ss.derivative(0.0, x, ss.input_tuple(u)), A @ x + B @ u, rtol=1e-15)
+    assert np.allclose(ss.output(0.0, x, ss.input_tuple(u)), C @ x + D @ u, rtol=1e-15)
     assert np.array_equal(ss.initial_state(), [1.0, -1.0]) and ft(ss)
     assert not ft(StateSpace((A, B, C, 0 * D)))
     tf = StateSpace(control.tf([1.0], [1.0, 2.0, 1.0]))
@@ -233,8 +235,8 @@ def test_state_space_in_a_run_matches_expm():
 def test_ode():
     o = ODE(lambda t, x, u: -x + u * t, [1.0, 2.0], n_in=2)
     x = np.array([1.0, 2.0])
-    assert np.array_equal(o.derivative(2.0, x, [np.array([1.0, 0.5])]), [1.0, -1.0])
-    y = o.output(0.0, x, [np.zeros(2)])
+    assert np.array_equal(o.derivative(2.0, x, o.input_tuple(np.array([1.0, 0.5]))), [1.0, -1.0])
+    y = o.output(0.0, x, o.input_tuple(np.zeros(2)))
     assert np.array_equal(y, x) and y is not x and not ft(o, "x")
     assert shapes(o) == ([(2,)], [(2,)])
     with pytest.raises(ParameterError, match="'rhs'"):
@@ -248,11 +250,11 @@ def test_ode():
 def test_function_block():
     f = FunctionBlock(lambda t, a, b: (a + b, t * a[:1]), inputs={"a": 2, "b": 2},
                       outputs={"s": 2, "p": 1}, period=0.01)
-    s, p = f.output(3.0, None, [np.array([1.0, 2.0]), np.array([0.5, 0.5])])
+    s, p = f.output(3.0, None, f.input_tuple(np.array([1.0, 2.0]), np.array([0.5, 0.5])))
     assert np.array_equal(s, [1.5, 2.5]) and np.array_equal(p, [3.0])
     assert shapes(f) == ([(2,), (2,)], [(2,), (1,)]) and ft(f, "s") and ft(f, "p")
     one = FunctionBlock(lambda t: 2.0 * t, inputs={}, outputs={"y": 1}, feedthrough=False)
-    assert np.array_equal(one.output(1.5, None, []), [3.0]) and not ft(one)
+    assert np.array_equal(one.output(1.5, None, one.input_tuple()), [3.0]) and not ft(one)
     with pytest.raises(ParameterError, match="'fn'"):
         FunctionBlock("f", {}, {"y": 1})
     with pytest.raises(ParameterError, match="at least one output"):
@@ -351,7 +353,7 @@ def test_butterworth_low_pass_matches_forced_response():
 # ------------------------------------------------------------------ docs/writing_blocks.md
 def _doc_namespace() -> dict:
     code = re.findall(r"```python\n(.*?)```", DOC.read_text(), flags=re.S)
-    assert len(code) == 3
+    assert len(code) == 4
     ns: dict = {}
     exec(compile("\n".join(code), str(DOC), "exec"), ns)  # noqa: S102
     return ns
@@ -381,7 +383,7 @@ def test_writing_blocks_example_runs_and_is_right():
         Pendulum(length=-1.0)
     lim = RateLimiter(rate=1.0, period=0.1, n=2, x0=[0.0, 1.0])
     x = lim.initial_state()
-    y0 = lim.output(0.0, x, [np.array([5.0, 0.95])])
+    y0 = lim.output(0.0, x, lim.input_tuple(np.array([5.0, 0.95])))
     assert np.array_equal(y0, [0.1, 0.95]) and np.array_equal(x, [0.0, 1.0])  # x untouched
 
 
@@ -395,3 +397,33 @@ def test_writing_blocks_pendulum_small_angle_period():
     ups = np.flatnonzero((th[:-1] < 0) & (th[1:] >= 0))
     period = np.diff(res.time("p.theta")[ups]).mean()
     assert abs(period - 2 * math.pi * math.sqrt(0.5 / 9.81)) < 2e-3
+
+
+def test_writing_blocks_one_source_example_agrees_and_compiles():
+    """The AlphaBeta of docs/writing_blocks.md: its one update is the numeric and the
+    symbolic form (same flat layout), reads its named inputs and state, runs compiled as
+    interpreted, and its tunable alpha reaches the compiled run as a parameter."""
+    from blocks.named import flatten_state
+    from diagrams.compiled import CompiledSimulator
+
+    ns = _doc_namespace()
+    ab, u, x1 = ns["ab"], ns["u"], ns["x1"]
+    assert type(u).__name__ == "AlphaBetaInputs" and u.z is u[0]
+    assert isinstance(x1, ab.X) and np.allclose(x1.pos, 0.5 * np.array([1.0, -0.5]))
+    assert np.allclose(x1.vel, [2.0, -2.0])  # 0.1 / 0.01 * r = 10 r, limited to ±vmax = 2
+    assert np.array_equal(ns["x1_symbolic"].full().ravel(), flatten_state(x1))
+
+    def diagram(alpha: float) -> Diagram:
+        d = Diagram("track")
+        d.add(z=TimeFunction(lambda t: np.array([np.sin(t), 0.2 * t]), n=2, period=0.01),
+              ab=ns["AlphaBeta"](alpha=alpha, beta=0.1, vmax=2.0, n=2, period=0.01))
+        d.connect("z.y", "ab.z")
+        return d
+
+    ri = Simulator(diagram(0.5)).run(2.0)
+    fast = CompiledSimulator(diagram(0.3), progress=False, tunable=["ab.alpha"])
+    fast.layout.block("ab").alpha = 0.5  # a new alpha, no rebuild
+    rc = fast.run(2.0)
+    for port in ("ab.pos", "ab.vel"):
+        assert np.abs(ri[port] - rc[port]).max() < 1e-9
+    assert np.ptp(ri["ab.vel"][:, 0]) > 0.5  # the estimate moved

@@ -139,8 +139,8 @@ def test_rate_limiter_against_a_hand_loop():
 # ---------------------------------------------------------------------------- dead zone
 def test_dead_zone():
     dz5 = DeadZone(-1.0, 2.0, n=5)
-    assert dz5.output(0.0, None, [np.array([-3.0, -1.0, 0.0, 2.0, 3.5])]).tolist() == [
-        -2.0, 0.0, 0.0, 0.0, 1.5]
+    y = dz5.output(0.0, None, dz5.input_tuple(np.array([-3.0, -1.0, 0.0, 2.0, 3.5])))
+    assert y.tolist() == [-2.0, 0.0, 0.0, 0.0, 1.5]
     with pytest.raises(ParameterError, match="'lower', 'upper'"):
         DeadZone(1.0, 0.0)
 
@@ -168,14 +168,14 @@ def test_mux_demux_selector_against_numpy():
     mux = Mux((2, 3))
     assert [p.name for p in mux.inputs] == ["u1", "u2"]
     assert [mux.port_shape(p) for p in mux.inputs] == [(2,), (3,)]
-    y = mux.output(0.0, None, [a, b])
+    y = mux.output(0.0, None, mux.input_tuple(a, b))
     assert np.array_equal(y, np.concatenate([a, b]))
     demux = Demux((1, 4))
     assert [(p.name, demux.port_shape(p)) for p in demux.outputs] == [("y1", (1,)), ("y2", (4,))]
-    y1, y2 = demux.output(0.0, None, [y])
+    y1, y2 = demux.output(0.0, None, demux.input_tuple(y))
     assert np.array_equal(y1, y[:1]) and np.array_equal(y2, y[1:])
     sel = Selector([4, 0, 0], n=5)
-    assert np.array_equal(sel.output(0.0, None, [y]), y[[4, 0, 0]]) and sel.m == 3
+    assert np.array_equal(sel.output(0.0, None, sel.input_tuple(y)), y[[4, 0, 0]]) and sel.m == 3
     with pytest.raises(ParameterError, match="'indices'"):
         Selector([5], n=5)
     with pytest.raises(ParameterError, match="'indices'"):
@@ -189,19 +189,20 @@ BP, VAL = np.array([0.0, 1.0, 2.5, 4.0]), np.array([0.0, 2.0, -1.0, 3.0])
 def test_lookup_is_numpy_interp_inside_the_table():
     q = np.linspace(0.0, 4.0, 57)
     lut = LookupTable(BP, VAL, n=q.size)
-    assert np.abs(lut.output(0.0, None, [q]) - np.interp(q, BP, VAL)).max() < 1e-14
+    assert np.abs(lut.output(0.0, None, lut.input_tuple(q)) - np.interp(q, BP, VAL)).max() < 1e-14
 
 
 def test_lookup_refuses_out_of_range_unless_told():
     lut = LookupTable(BP, VAL)
     with pytest.raises(LookupRangeError, match=r"outside the table \[0, 4\]"):
-        lut.output(0.0, None, [np.array([4.5])])
+        lut.output(0.0, None, lut.input_tuple(np.array([4.5])))
     hold = LookupTable(BP, VAL, n=2, extrapolate="hold")
-    assert np.array_equal(hold.output(0.0, None, [np.array([-1.0, 9.0])]),
+    assert np.array_equal(hold.output(0.0, None, hold.input_tuple(np.array([-1.0, 9.0]))),
                           np.interp([-1.0, 9.0], BP, VAL))  # numpy.interp holds the ends
     lin = LookupTable(BP, VAL, extrapolate="linear")
     slope = (VAL[-1] - VAL[-2]) / (BP[-1] - BP[-2])
-    assert lin.output(0.0, None, [np.array([5.0])])[0] == pytest.approx(VAL[-1] + slope)
+    y = lin.output(0.0, None, lin.input_tuple(np.array([5.0])))
+    assert y[0] == pytest.approx(VAL[-1] + slope)
     with pytest.raises(ParameterError, match="'breakpoints'"):
         LookupTable([0.0, 0.0, 1.0], [1.0, 2.0, 3.0])
 

@@ -5,11 +5,11 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-import casadi as ca
 import numpy as np
 
 from ..core import Block, Input, Output, ParameterError, check_array, check_callable, check_size
 from ..symbolic import column, traced
+from ..xp import NUMPY, Namespace, symbolic
 
 __all__ = ["StateSpace", "ODE"]
 
@@ -51,17 +51,14 @@ class StateSpace(Block):
     def initial_state(self) -> np.ndarray:
         return self.x0.copy()
 
-    def output(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
-        return self.C.dot(x) + self.D.dot(u[0])
+    def output(self, t: float, x: Any, u: Any, xp: Namespace = NUMPY) -> Any:
+        return xp.matmul(self.C, x) + xp.matmul(self.D, u.u)
 
-    def symbolic_output(self, t: Any, x: Any, u: list[Any]) -> Any:
-        return ca.mtimes(ca.DM(self.C), x) + ca.mtimes(ca.DM(self.D), u[0])
+    def derivative(self, t: float, x: Any, u: Any, xp: Namespace = NUMPY) -> Any:
+        return xp.matmul(self.A, x) + xp.matmul(self.B, u.u)
 
-    def derivative(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
-        return self.A.dot(x) + self.B.dot(u[0])
-
-    def symbolic_derivative(self, t: Any, x: Any, u: list[Any]) -> Any:
-        return ca.mtimes(ca.DM(self.A), x) + ca.mtimes(ca.DM(self.B), u[0])
+    symbolic_output = symbolic(output)
+    symbolic_derivative = symbolic(derivative)
 
 
 class ODE(Block):

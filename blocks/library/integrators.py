@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from typing import Any
 
-import casadi as ca
 import numpy as np
 
 from ..core import Block, Input, Output, check_broadcast, check_size
+from ..named import State
+from ..xp import NUMPY, Namespace, symbolic
 from ._state import StateOutput
 
 __all__ = ["DiscreteIntegrator", "DiscreteDerivative"]
@@ -50,7 +51,7 @@ class DiscreteDerivative(Block):
     n, period
         As in `DiscreteIntegrator`: signal size, sample period T (s).
     x0 : array_like or None, keyword-only
-        u_{-1}, the state. None (default) takes u_{-1} = u_0, so the first output is zero.
+        u_{-1}. None (default) takes u_{-1} = u_0, so the first output is zero.
     """
 
     u = Input("n", doc="signal")
@@ -62,27 +63,20 @@ class DiscreteDerivative(Block):
         self.x0 = None if x0 is None else check_broadcast("DiscreteDerivative", "x0", x0, self.n)
         self._T = float(self.period)
 
-    def initial_state(self) -> np.ndarray | None:
-        return None if self.x0 is None else self.x0.copy()
+    #: The state: 1.0 once u_{k-1} is known (0.0 at the first tick when x0 is None), u_{k-1}.
+    X = State("started", "prev")
 
-    def output(self, t: float, x: np.ndarray | None, u: list[np.ndarray]) -> np.ndarray:
-        return np.zeros(self.n) if x is None else (u[0] - x) / self._T
+    def initial_state(self) -> Any:
+        if self.x0 is None:
+            return self.X(np.zeros(1), np.zeros(self.n))
+        return self.X(np.ones(1), self.x0.copy())
 
-    def symbolic_state(self) -> np.ndarray:
-        # [started, u_{k-1}]: with x0=None the numeric state starts as None (no u_{-1})
-        prev = np.zeros(self.n) if self.x0 is None else self.x0
-        return np.concatenate([[0.0 if self.x0 is None else 1.0], prev])
+    def output(self, t: float, x: Any, u: Any, xp: Namespace = NUMPY) -> Any:
+        # times 0 or 1: (u - 0) * 0 is the zero output of the first tick (u is finite)
+        return (u.u - x.prev) / self._T * x.started
 
-    def symbolic_state_from(self, x: np.ndarray | None) -> np.ndarray:
-        """A numeric state (as a run holds it) in the symbolic layout [started, u_{k-1}]."""
-        return np.concatenate([[0.0], np.zeros(self.n)]) if x is None else \
-            np.concatenate([[1.0], np.asarray(x, float).ravel()])
+    def update(self, t: float, x: Any, u: Any, xp: Namespace = NUMPY) -> Any:
+        return self.X(xp.const(np.ones(1)), u.u)
 
-    def symbolic_output(self, t: Any, x: Any, u: list[Any]) -> Any:
-        return ca.if_else(x[0] > 0, (u[0] - x[1:]) / self._T, ca.DM.zeros(self.n))
-
-    def update(self, t: float, x: np.ndarray | None, u: list[np.ndarray]) -> np.ndarray:
-        return u[0].copy()
-
-    def symbolic_update(self, t: Any, x: Any, u: list[Any]) -> Any:
-        return ca.vertcat(1.0, u[0])
+    symbolic_output = symbolic(output)
+    symbolic_update = symbolic(update)

@@ -8,6 +8,7 @@ import casadi as ca
 import numpy as np
 
 from ..core import Block, Input, Output, ParameterError, check_broadcast, check_number, check_size
+from ..xp import NUMPY, Namespace, symbolic
 
 __all__ = ["Saturation", "Relay", "DeadZone"]
 
@@ -55,11 +56,10 @@ class Saturation(_Interval, Block):
 
     _allow_inf = True
 
-    def output(self, t: float, x: None, u: list[np.ndarray]) -> np.ndarray:
-        return np.minimum(np.maximum(u[0], self.lower), self.upper)
+    def output(self, t: float, x: None, u: Any, xp: Namespace = NUMPY) -> Any:
+        return xp.minimum(xp.maximum(u.u, xp.const(self.lower)), xp.const(self.upper))
 
-    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
-        return ca.fmin(ca.fmax(u[0], ca.DM(self.lower)), ca.DM(self.upper))
+    symbolic_output = symbolic(output)
 
 
 class Relay(Block):
@@ -85,11 +85,13 @@ class Relay(Block):
         self._on = np.array([self.on])
         self._off = np.array([self.off])
 
-    def output(self, t: float, x: None, u: list[np.ndarray]) -> np.ndarray:
-        return self._on if u[0][0] >= self.threshold else self._off
+    def output(self, t: float, x: None, u: Any) -> np.ndarray:
+        return self._on if u.u[0] >= self.threshold else self._off
 
-    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
-        return ca.if_else(u[0][0] >= self.threshold, self.on, self.off)
+    # a twin: the numeric branch returns the two held arrays (no allocation), a Python
+    # `if` CasADi cannot trace (tests/test_compiled_library.py checks both modes agree)
+    def symbolic_output(self, t: Any, x: None, u: Any) -> Any:
+        return ca.if_else(u.u[0] >= self.threshold, self.on, self.off)
 
 
 class DeadZone(_Interval, Block):
@@ -108,11 +110,8 @@ class DeadZone(_Interval, Block):
     u = Input("n", doc="input")
     y = Output("n", feedthrough=True, doc="input less the dead zone")
 
-    def output(self, t: float, x: None, u: list[np.ndarray]) -> np.ndarray:
-        v = u[0]
-        return np.where(v > self.upper, v - self.upper, np.where(v < self.lower, v - self.lower,
-                                                                 0.0))
+    def output(self, t: float, x: None, u: Any, xp: Namespace = NUMPY) -> Any:
+        v, lo, hi = u.u, xp.const(self.lower), xp.const(self.upper)
+        return xp.where(v > hi, v - hi, xp.where(v < lo, v - lo, 0.0))
 
-    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
-        v, lo, hi = u[0], ca.DM(self.lower), ca.DM(self.upper)
-        return ca.if_else(v > hi, v - hi, ca.if_else(v < lo, v - lo, 0.0))
+    symbolic_output = symbolic(output)

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from typing import Any
 
-import casadi as ca
 import numpy as np
 
 from ..core import Block, Input, Output, check_broadcast, check_positive, check_size
+from ..xp import NUMPY, Namespace, symbolic
 
 __all__ = ["RateLimiter"]
 
@@ -46,14 +46,11 @@ class RateLimiter(Block):
     def initial_state(self) -> np.ndarray:
         return self.x0.copy()  # the state is y_{k-1}
 
-    def output(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
-        return x + np.clip(u[0] - x, self._down, self._up)
+    def output(self, t: float, x: Any, u: Any, xp: Namespace = NUMPY) -> Any:
+        return x + xp.minimum(xp.maximum(u.u - x, self._down), self._up)  # np.clip's
 
-    def update(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
-        return self.output(t, x, u)
+    def update(self, t: float, x: Any, u: Any, xp: Namespace = NUMPY) -> Any:
+        return self.output(t, x, u, xp)
 
-    def symbolic_output(self, t: Any, x: Any, u: list[Any]) -> Any:
-        return x + ca.fmin(ca.fmax(u[0] - x, self._down), self._up)  # np.clip's min(max())
-
-    def symbolic_update(self, t: Any, x: Any, u: list[Any]) -> Any:
-        return self.symbolic_output(t, x, u)
+    symbolic_output = symbolic(output)
+    symbolic_update = symbolic(update)

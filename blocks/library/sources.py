@@ -5,11 +5,11 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-import casadi as ca
 import numpy as np
 
 from ..core import Block, Output, check_array, check_callable, check_size
 from ..symbolic import column, traced
+from ..xp import NUMPY, Namespace, symbolic
 
 __all__ = ["Constant", "TimeFunction"]
 
@@ -35,12 +35,10 @@ class Constant(Block):
         self.value = value.reshape(1) if value.ndim == 0 else value
         self.shape = self.value.shape
 
-    def output(self, t: float, x: None, u: list[np.ndarray]) -> np.ndarray:
-        return self.value
+    def output(self, t: float, x: None, u: Any, xp: Namespace = NUMPY, p: Any = None) -> Any:
+        return self.value if p is None else p.value  # p: the compiled mode's (blocks.xp)
 
-    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
-        v = self.value
-        return v if isinstance(v, (ca.SX, ca.MX)) else ca.DM(v)  # a tunable symbol as it is
+    symbolic_output = symbolic(output)
 
 
 class TimeFunction(Block):
