@@ -114,8 +114,8 @@ class Block:
     #: (docs/compiled.md, "Tunable parameters"). Structural attributes (sizes, periods,
     #: flags that change the graph) are never tunable.
     tunable: ClassVar[tuple[str, ...]] = ()
-    #: The named tuple of the declared inputs (`blocks.named`; None with a port family).
-    _input_type: ClassVar[type | None] = None
+    #: The named tuple of the declared inputs (`blocks.named.input_type`; None with a family).
+    declared_input_type: ClassVar[type | None] = None
     #: The block's named state class (`blocks.named.State`), None when it declares none.
     state_type: ClassVar[type | None] = None
 
@@ -135,7 +135,7 @@ class Block:
                 cls.state_type = val
         cls._input_decls = tuple(ins.values())
         cls._output_decls = tuple(outs.values())
-        cls._input_type = None if any(isinstance(d, Inputs) for d in ins.values()) else \
+        cls.declared_input_type = None if any(isinstance(d, Inputs) for d in ins.values()) else \
             named.make_input_type(cls, tuple(ins))
 
     def __init__(self, *, period: Any = None) -> None:

@@ -62,7 +62,7 @@ def make_input_type(owner: type, names: tuple[str, ...]) -> type:
     identifiers, an FMU's ``der(x)``, are reachable by position only)."""
     cls = namedtuple(f"{owner.__name__}Inputs", names, rename=True)
     cls.__module__ = owner.__module__
-    cls.__qualname__ = f"{owner.__qualname__}._input_type"  # picklable through the owner
+    cls.__qualname__ = f"{owner.__qualname__}.declared_input_type"  # picklable by this name
     return cls
 
 
@@ -70,7 +70,7 @@ def input_type(block: Any) -> type:
     """The named-tuple class of ``block``'s inputs: its class's own when the ports are the
     declared ones, else one per distinct list of port names (made once, then cached)."""
     names = tuple(p.name for p in block.inputs)
-    own = type(block)._input_type
+    own = type(block).declared_input_type
     if own is not None and own._fields == names:
         return own
     key = (type(block), names)

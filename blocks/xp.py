@@ -49,6 +49,11 @@ class Namespace:
         Vectors one after the other (``np.concatenate``, ``ca.vertcat``).
     zeros : callable
         ``zeros(n)``: a zero vector.
+    vector : callable
+        ``vector(a, b, c)``: a vector of these scalars (``np.array``, ``ca.vertcat``).
+    copy : callable
+        A copy of an array (an output must not be a view of a state); CasADi's values are
+        immutable, so there the value itself.
     const : callable
         A NumPy constant as this namespace's value (itself, or ``ca.DM``).
     """
@@ -67,7 +72,7 @@ NUMPY = Namespace(
     abs=np.abs, sqrt=np.sqrt, sin=np.sin, cos=np.cos, logical_and=np.logical_and,
     logical_or=np.logical_or, not_equal=np.not_equal, as_float=lambda c: c.astype(float),
     dot=np.dot, matmul=np.dot, norm=np.linalg.norm, concat=lambda *v: np.concatenate(v),
-    zeros=np.zeros,
+    zeros=np.zeros, vector=lambda *v: np.array(v), copy=np.ndarray.copy,
     const=lambda v: v,
 )
 
@@ -76,6 +81,7 @@ CASADI = Namespace(
     where=lambda c, a, b: ca.if_else(c, a, b), sign=ca.sign, abs=ca.fabs, sqrt=ca.sqrt,
     sin=ca.sin, cos=ca.cos, logical_and=ca.logic_and, logical_or=ca.logic_or,
     not_equal=lambda a, b: a != b, as_float=lambda c: ca.if_else(c, 1.0, 0.0),
+    vector=lambda *v: ca.vertcat(*v), copy=lambda v: v,
     dot=ca.dot, matmul=lambda a, b: ca.mtimes(ca.DM(a) if isinstance(a, np.ndarray) else a, b),
     norm=ca.norm_2, concat=lambda *v: ca.vertcat(*v), zeros=ca.DM.zeros,
     const=lambda v: ca.DM(v),

@@ -104,7 +104,7 @@ def test_nullspace_pure_and_same_basis_for_a_held_q():
     ns = NullSpace(lambda q: J0 + q[0] * np.eye(3, 5, 2), 5, 3, period=0.001)
     q = np.array([0.1, 0.0, 0.0, 0.0, 0.0])
     jp, B = _pure(ns, None, [q])
-    x = ns.update(0.0, None, [q])
+    x = ns.update(0.0, None, ns.input_tuple(q))
     jp2, B2 = _pure(ns, x, [q.copy()])
     assert np.array_equal(jp, jp2) and np.array_equal(B, B2)
     assert np.abs((J0 + 0.1 * np.eye(3, 5, 2)) @ B[:, :2]).max() < 1e-12

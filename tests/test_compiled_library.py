@@ -156,7 +156,8 @@ def test_lookup_kinds_at_breakpoints_and_beyond(runs):
     q = rc["queries.y"][0]
     for kind in KINDS:
         ref = LookupTable(BP, VAL, n=len(q), kind=kind, extrapolate="hold")
-        diff = rc[f"lut_{kind}_hold.y"][0] - ref.output(0.0, None, [np.clip(q, -2.0, 2.0)])
+        clipped = ref.input_tuple(np.clip(q, -2.0, 2.0))
+        diff = rc[f"lut_{kind}_hold.y"][0] - ref.output(0.0, None, clipped)
         # bit-equal: the same comparisons and arithmetic; the cubic's polynomial pieces and
         # scipy's B-spline evaluation agree to rounding
         assert np.abs(diff).max() <= (1e-14 if kind == "cubic" else 0.0), kind
@@ -223,7 +224,7 @@ def test_lookup_symbolic_equals_numeric_everywhere(kind, extrapolate):
     for q in pts:
         sym = float(f(0.0, [], [q]))
         try:
-            num = float(lut.output(0.0, None, [np.array([q])])[0])
+            num = float(lut.output(0.0, None, lut.input_tuple(np.array([q])))[0])
         except LookupRangeError:
             num = np.nan
         if np.isnan(num):

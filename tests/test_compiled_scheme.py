@@ -78,11 +78,11 @@ def test_robot_derivative_and_motion_update_equal_numeric(short_run):
     tau = np.asarray(res.at("jc.tau", 40 * float(res.base)))
     f = check_traceable(robot)["derivative"]
     assert np.abs(np.asarray(f(0.02, x, tau)).ravel()
-                  - robot.derivative(0.02, x, [tau])).max() < 1e-12
+                  - robot.derivative(0.02, x, robot.input_tuple(tau))).max() < 1e-12
     g = check_traceable(lam)["update"]
     xl = np.array([0.3, 0.2, 0.1])
     assert np.array_equal(np.asarray(g(0.0, xl, [0.25])).ravel(),
-                          lam.update(0.0, xl, [np.array([0.25])]))
+                          lam.update(0.0, xl, lam.input_tuple(np.array([0.25]))))
 
 
 def test_robot_loop_compiled_equals_interpreted():

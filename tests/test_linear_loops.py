@@ -92,7 +92,7 @@ def test_tutorial_loop_equals_python_controls_linearize_of_an_equivalent_system(
     h, n_pid = 0.001, flatten_state(op.states["ctrl.pid"]).size
 
     def rk4(x, u):
-        f = [lambda x_: motor.derivative(0.0, x_, [u])]
+        f = [lambda x_: motor.derivative(0.0, x_, motor.input_tuple(u))]
         k0 = f[0](x)
         k1 = f[0](x + h / 2 * k0)
         k2 = f[0](x + h / 2 * k1)
@@ -107,12 +107,12 @@ def test_tutorial_loop_equals_python_controls_linearize_of_an_equivalent_system(
         f0 = None
         for j in range(2):
             tj = t + j * h
-            ys.append(motor.output(tj, xm, [np.zeros(1)]))  # D = 0
+            ys.append(motor.output(tj, xm, motor.input_tuple(np.zeros(1))))  # D = 0
             if j == 0:  # sensor and filter fire at even milliseconds
-                s0 = sensor.output(tj, None, [ys[0]])
-                f0 = filt.output(tj, xf, [s0])
-                xf = filt.update(tj, xf, [s0])
-            e = err.output(tj, None, [np.array([u[j]]), f0])
+                s0 = sensor.output(tj, None, sensor.input_tuple(ys[0]))
+                f0 = filt.output(tj, xf, filt.input_tuple(s0))
+                xf = filt.update(tj, xf, filt.input_tuple(s0))
+            e = err.output(tj, None, err.input_tuple(np.array([u[j]]), f0))
             v = pid.output(tj, xp, pid.input_tuple(e))[0]
             xp = pid.update(tj, xp, pid.input_tuple(e))
             xm = rk4(xm, v)

@@ -74,7 +74,7 @@ def test_qp_matches_slsqp_at_25_random_states(model, kin):
     for q in states:
         pd = rng.normal(size=3) * rng.choice([0.05, 0.5, 2.0])
         x = qp.initial_state()
-        v, phi, phi_pc, active, resid, f_rr = qp.output(0.0, x, [q, np.zeros(5), pd])
+        v, phi, phi_pc, active, resid, f_rr = qp.output(0.0, x, qp.input_tuple(q, np.zeros(5), pd))
         want, G, h = independent_qp(model, kin, q, pd, 1.0)
         np.testing.assert_allclose(v, want, atol=1e-6)
         assert (G @ v <= h + 1e-9).all() and (np.abs(v) <= 1.0 + 1e-9).all()
@@ -88,7 +88,7 @@ def test_unconstrained_optimum_is_eq5_pseudo_inverse(model, kin):
     q = np.asarray(model.params.q0) + np.array([0.05, -0.02, 0.1, 0.0, 0.03])
     pd = np.array([0.01, -0.02, 0.015])
     v, phi, phi_pc, active, resid, f_rr = qp.output(0.0, qp.initial_state(),
-                                                   [q, np.zeros(5), pd])
+                                                    qp.input_tuple(q, np.zeros(5), pd))
     assert not active.any()
     J = np.array(kin(q)[1])
     np.testing.assert_allclose(v, np.linalg.pinv(J) @ pd, atol=1e-10, rtol=0)
@@ -98,10 +98,10 @@ def test_unconstrained_optimum_is_eq5_pseudo_inverse(model, kin):
 def test_state_is_the_warm_start_and_output_is_pure(model):
     qp = make_qp(model)
     q = np.asarray(model.params.q0, float)
-    u = [q, np.zeros(5), np.array([0.3, -0.2, 0.4])]
+    u = qp.input_tuple(q, np.zeros(5), np.array([0.3, -0.2, 0.4]))
     x0 = qp.initial_state()
     a = qp.output(0.0, x0, u)
-    b = qp.output(0.0, x0, [w.copy() for w in u])  # new arrays: solved again, same answer
+    b = qp.output(0.0, x0, qp.input_tuple(*(w.copy() for w in u)))  # new arrays: solved again
     np.testing.assert_allclose(a[0], b[0], atol=1e-12)
     x1 = qp.update(0.0, x0, u)
     np.testing.assert_array_equal(x1, a[0])  # the next tick starts from this solution
@@ -111,7 +111,8 @@ def test_default_rates_make_each_row_the_papers_phi(model):
     """γ_i = 1/K_i: the RRS output phi is σ + K ∇σᵀ q̇_d, the paper's φ at (q, q̇_d)."""
     qp = make_qp(model)
     q = np.asarray(model.params.q0, float)
-    v, phi, *_ = qp.output(0.0, qp.initial_state(), [q, np.zeros(5), np.array([0.2, 0.1, 0])])
+    u = qp.input_tuple(q, np.zeros(5), np.array([0.2, 0.1, 0]))
+    v, phi, *_ = qp.output(0.0, qp.initial_state(), u)
     want = model.rrs_constraints.evaluate(q, v)[2]
     np.testing.assert_allclose(phi, want, atol=1e-12)
     assert (phi <= 1e-9).all()
@@ -120,8 +121,8 @@ def test_default_rates_make_each_row_the_papers_phi(model):
 def test_phi_is_zero_exactly_on_the_active_rows(model, kin):
     qp = make_qp(model)
     q = np.asarray(model.params.q0, float)  # q3 is 0.5% from its range: active when pushed
-    v, phi, phi_pc, active, *_ = qp.output(0.0, qp.initial_state(),
-                                           [q, np.zeros(5), np.array([0.0, 0.0, -0.5])])
+    u = qp.input_tuple(q, np.zeros(5), np.array([0.0, 0.0, -0.5]))
+    v, phi, phi_pc, active, *_ = qp.output(0.0, qp.initial_state(), u)
     on = active[: model.rrs_constraints.N] > 0
     assert on.any() and (phi[on] == 0).all() and (phi[~on] < 0).all()
 
@@ -129,10 +130,10 @@ def test_phi_is_zero_exactly_on_the_active_rows(model, kin):
 def test_conditioning_projects_on_the_canvas(model):
     pc = QPConditioning(model.pca_constraints, period=T)
     inside = np.array([0.78, -0.15, 0.0])
-    p, d, lin, act = pc.output(0.0, None, [inside])
+    p, d, lin, act = pc.output(0.0, None, pc.input_tuple(inside))
     np.testing.assert_array_equal(p, inside) and not act.any()
     out = np.array([0.78, 0.12, 0.25])  # beyond y_a = 0.07 and z_c = 0.177
-    p, d, lin, act = pc.output(0.0, None, [out])
+    p, d, lin, act = pc.output(0.0, None, pc.input_tuple(out))
     np.testing.assert_allclose(p, [0.78, 0.07, 0.177], atol=1e-9)
     assert act.tolist() == [1.0, 0.0, 1.0, 0.0]
 

@@ -33,7 +33,7 @@ def test_plant_ports_state_and_outputs(chain):
     assert plant.port_shape(_port(plant, "tau", outputs=False)) == (6,)
     x0 = plant.initial_state()
     np.testing.assert_array_equal(x0, np.r_[Q0, np.arange(6) * 0.1])
-    q, qd = plant.output(0.0, x0, [np.zeros(6)])
+    q, qd = plant.output(0.0, x0, plant.input_tuple(np.zeros(6)))
     np.testing.assert_array_equal(q, Q0)
     np.testing.assert_array_equal(qd, np.arange(6) * 0.1)
     q[0] = 99.0  # outputs are copies, not views of the state
@@ -47,7 +47,7 @@ def test_plant_derivative_is_forward_dynamics(chain):
     for _ in range(5):
         x = rng.uniform(-2, 2, 12)
         tau = rng.uniform(-20, 20, 6)
-        dx = plant.derivative(0.0, x, [tau])
+        dx = plant.derivative(0.0, x, plant.input_tuple(tau))
         np.testing.assert_array_equal(dx[:6], x[6:])
         np.testing.assert_allclose(dx[6:], np.array(fd(x[:6], x[6:], tau)).ravel(), rtol=1e-13,
                                    atol=1e-12)
@@ -60,8 +60,8 @@ def test_plant_holds_still_under_gravity_torque(chain):
     x = plant.initial_state()
     g = np.array(rne(Q0, np.zeros(6), np.zeros(6))).ravel()
     assert np.abs(g).max() > 10.0  # the shoulder carries tens of N m
-    np.testing.assert_allclose(plant.derivative(0.0, x, [g]), 0.0, atol=1e-12)
-    assert np.abs(plant.derivative(0.0, x, [np.zeros(6)])[6:]).max() > 1.0
+    np.testing.assert_allclose(plant.derivative(0.0, x, plant.input_tuple(g)), 0.0, atol=1e-12)
+    assert np.abs(plant.derivative(0.0, x, plant.input_tuple(np.zeros(6)))[6:]).max() > 1.0
 
 
 def test_plant_parameter_validation(chain):
@@ -81,10 +81,10 @@ def test_controller_ports_and_output(chain):
     rne = chain.inverse_dynamics_function()
     rng = np.random.default_rng(1)
     qd_d, q, qd = rng.uniform(-1, 1, (3, 6))
-    tau = ctrl.output(0.0, None, [qd_d, q, qd])
+    tau = ctrl.output(0.0, None, ctrl.input_tuple(qd_d, q, qd))
     np.testing.assert_allclose(tau, np.array(rne(q, qd, 100.0 * (qd_d - qd))).ravel(),
                                rtol=1e-14, atol=1e-12)
-    tau2 = ctrl.output(0.0, None, [qd, q, qd])  # no error: tau = gravity + Coriolis + friction
+    tau2 = ctrl.output(0.0, None, ctrl.input_tuple(qd, q, qd))  # no error: gravity + C + friction
     np.testing.assert_allclose(tau2, np.array(rne(q, qd, np.zeros(6))).ravel(), atol=1e-12)
     assert tau[0] != tau2[0]  # the first result was copied, not overwritten
 
@@ -108,8 +108,8 @@ def test_controller_plus_plant_give_first_order_joint_speeds(chain, friction):
         x = np.r_[rng.uniform(-math.pi, math.pi, 6), rng.uniform(-1.5, 1.5, 6)]
         qd_d = rng.uniform(-1, 1, 6)
         qd_d[5] = 0.0  # joint 6 held (Section 7)
-        tau = ctrl.output(0.0, None, [qd_d, x[:6], x[6:]])
-        qdd = plant.derivative(0.0, x, [tau])[6:]
+        tau = ctrl.output(0.0, None, ctrl.input_tuple(qd_d, x[:6], x[6:]))
+        qdd = plant.derivative(0.0, x, plant.input_tuple(tau))[6:]
         want = 100.0 * (qd_d - x[6:])
         worst = max(worst, np.abs(qdd - want).max() / np.abs(want).max())
     assert worst < 1e-11
@@ -122,8 +122,8 @@ def test_closed_loop_rk4_follows_the_exponential(chain):
     qd_d = np.array([0.3, -0.2, 0.5, 0.1, -0.4, 0.0])
 
     def f(x):
-        tau = ctrl.output(0.0, None, [qd_d, x[:6], x[6:]])
-        return plant.derivative(0.0, x, [tau])
+        tau = ctrl.output(0.0, None, ctrl.input_tuple(qd_d, x[:6], x[6:]))
+        return plant.derivative(0.0, x, plant.input_tuple(tau))
 
     x, h, steps = plant.initial_state(), 5e-4, 100
     for _ in range(steps):

@@ -41,7 +41,8 @@ def derivatives(a, b, k: int = 4) -> float:
     worst = 0.0
     for _ in range(k):
         x, tau = rng.normal(size=12), rng.normal(size=6) * 5
-        worst = max(worst, np.abs(a.derivative(0, x, [tau]) - b.derivative(0, x, [tau])).max())
+        da, db = a.derivative(0, x, a.input_tuple(tau)), b.derivative(0, x, b.input_tuple(tau))
+        worst = max(worst, np.abs(da - db).max())
     return worst
 
 

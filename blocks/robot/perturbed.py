@@ -135,14 +135,15 @@ class PerturbedRobotPlant(RobotPlant):
                        motor_inertia: bool | None) -> ca.Function:
         return perturbed_xdot(chain, friction=self._friction, motor_inertia=motor_inertia)
 
-    def derivative(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
+    def derivative(self, t: float, x: np.ndarray, u: Any) -> np.ndarray:
         if self.theta is not self._theta:  # a new array assigned to ``theta``
             self._theta[...] = self.theta
         return super().derivative(t, x, u)
 
-    def symbolic_derivative(self, t: Any, x: Any, u: list[Any]) -> Any:
-        """The perturbed dynamics as expressions of ``theta`` (a symbol when tunable)."""
-        return self._f(x, u[0], self.theta)
+    def symbolic_derivative(self, t: Any, x: Any, u: Any, p: Any = None) -> Any:
+        """The perturbed dynamics as expressions of ``theta`` (``p.theta``: a symbol when
+        the compiled mode tunes it)."""
+        return self._f(x, u.tau, self.theta if p is None else p.theta)
 
     def set_perturbation(self, **values: Any) -> None:
         """Set ``payload_mass``, ``payload_com``, ``payload_inertia``, ``viscous_scale`` or

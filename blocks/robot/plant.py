@@ -14,6 +14,7 @@ import numpy as np
 
 from ..compiled import CompiledFunction
 from ..core import Block, Input, Output, ParameterError, check_positive, check_vector
+from ..xp import NUMPY, Namespace, symbolic
 from .chain import SerialChain
 
 __all__ = ["RobotPlant", "InverseDynamicsJointController"]
@@ -86,21 +87,21 @@ class RobotPlant(Block):
     def initial_state(self) -> np.ndarray:
         return np.concatenate([self.q0, self.qd0])
 
-    def output(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> tuple[np.ndarray, ...]:
+    def output(self, t: float, x: Any, u: Any, xp: Namespace = NUMPY) -> tuple[Any, Any]:
         n = self.n
-        return x[:n].copy(), x[n:].copy()
+        return xp.copy(x[:n]), xp.copy(x[n:])  # copies: x is a view of the integrator's
 
-    def symbolic_output(self, t: Any, x: Any, u: list[Any]) -> tuple[Any, Any]:
-        return x[: self.n], x[self.n:]
+    symbolic_output = symbolic(output)
 
-    def derivative(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
+    # one source: the numeric derivative is the CasADi function itself, called in place
+    def derivative(self, t: float, x: np.ndarray, u: Any) -> np.ndarray:
         self._x[...] = x
-        self._u[...] = u[0]
+        self._u[...] = u.tau
         self._f.trigger()
         return self._xdot.copy()
 
-    def symbolic_derivative(self, t: Any, x: Any, u: list[Any]) -> Any:
-        return self._f(x, u[0])  # the same CasADi function, as expressions
+    def symbolic_derivative(self, t: Any, x: Any, u: Any) -> Any:
+        return self._f(x, u.tau)  # the same CasADi function, as expressions
 
 
 class InverseDynamicsJointController(Block):
@@ -147,13 +148,14 @@ class InverseDynamicsJointController(Block):
         self._args = self._law.args
         self._tau = self._law.res[0]
 
-    def output(self, t: float, x: Any, u: list[np.ndarray]) -> np.ndarray:
+    # one source: the numeric output is the CasADi law itself, called in place
+    def output(self, t: float, x: Any, u: Any) -> np.ndarray:
         a = self._args
-        a[0][...] = u[0]
-        a[1][...] = u[1]
-        a[2][...] = u[2]
+        a[0][...] = u.qd_d
+        a[1][...] = u.q
+        a[2][...] = u.qd
         self._law.trigger()
         return self._tau.copy()
 
-    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
-        return self._law(u[0], u[1], u[2])  # the same control law and RNE, as expressions
+    def symbolic_output(self, t: Any, x: None, u: Any) -> Any:
+        return self._law(u.qd_d, u.q, u.qd)  # the same control law and RNE, as expressions

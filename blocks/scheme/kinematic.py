@@ -23,6 +23,7 @@ from ..core import (
     check_size,
     same_values,
 )
+from ..named import State
 from ..symbolic import column, traced
 
 __all__ = ["KinematicController"]
@@ -67,36 +68,40 @@ class KinematicController(Block):
             raise ParameterError(f"{who}: parameter 'kp' must be > 0, got {kp!r}")
         self.kp = k
 
+    #: The numeric state: the last q seen and l(q) computed for it.
+    X = State("q", "p")
+
     def initial_state(self) -> None:
         return None  # no q seen yet
 
-    def _point(self, x: tuple[np.ndarray, np.ndarray] | None, q: np.ndarray) -> np.ndarray:
+    def _point(self, x: Any, q: np.ndarray) -> np.ndarray:
         """l(q): the state's copy when it was computed for these very values of q."""
-        if x is not None and same_values(x[0], q):
-            return x[1]
+        if x is not None and same_values(x.q, q):
+            return x.p
         return np.array(self.kinematics(q), dtype=float)
 
-    def output(self, t: float, x: tuple[np.ndarray, np.ndarray] | None,
-               u: list[np.ndarray]) -> tuple[np.ndarray, ...]:
-        p = self._point(x, u[2])
-        e = u[0] - p
-        return u[1] + self.kp * e, e, p
+    def output(self, t: float, x: Any, u: Any) -> tuple[np.ndarray, ...]:
+        p = self._point(x, u.q)
+        e = u.p_star - p
+        return u.p_star_dot + self.kp * e, e, p
 
-    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> tuple[Any, ...]:
-        p = column(traced(self, "kinematics", self.kinematics, u[2]), self.m,
+    # a twin: the numeric form keeps l(q) in its state while the sensor holds q (a Python
+    # comparison CasADi cannot trace); the symbolic form computes l(q) every tick, no state
+    # (tests/test_block_convention.py and tests/test_compiled_scheme.py check they agree)
+    def symbolic_output(self, t: Any, x: None, u: Any) -> tuple[Any, ...]:
+        p = column(traced(self, "kinematics", self.kinematics, u.q), self.m,
                    f"block {self.name!r} kinematics(q)")
-        e = u[0] - p
-        return u[1] + ca.DM(self.kp) * e, e, p
+        e = u.p_star - p
+        return u.p_star_dot + ca.DM(self.kp) * e, e, p
 
     def symbolic_state(self) -> None:
         return None  # the symbolic form computes l(q) every tick: it needs no held copy
 
-    def symbolic_update(self, t: Any, x: None, u: list[Any]) -> None:
+    def symbolic_update(self, t: Any, x: None, u: Any) -> None:
         return None
 
-    def update(self, t: float, x: tuple[np.ndarray, np.ndarray] | None,
-               u: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-        q = u[2]
-        if x is not None and same_values(x[0], q):
+    def update(self, t: float, x: Any, u: Any) -> Any:
+        q = u.q
+        if x is not None and same_values(x.q, q):
             return x
-        return held(q), self._point(None, q)
+        return self.X(held(q), self._point(None, q))

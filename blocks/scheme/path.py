@@ -10,6 +10,7 @@ import numpy as np
 
 from ..compiled import CompiledFunction
 from ..core import Block, Input, Output, ParameterError, check_callable, check_number
+from ..xp import NUMPY, Namespace, symbolic
 
 __all__ = ["MotionParameter", "PathGenerator"]
 
@@ -43,19 +44,16 @@ class MotionParameter(Block):
     def initial_state(self) -> np.ndarray:
         return np.array([self.x0, 0.0, 0.0])  # λ_k, λ̇_{k-1}, (λ̇_{k-1} - λ̇_{k-2}) / T
 
-    def output(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> tuple[np.ndarray, ...]:
+    def output(self, t: float, x: np.ndarray, u: Any) -> tuple[np.ndarray, ...]:
         return x[0:1], x[1:2], x[2:3]
 
     symbolic_output = output  # slicing traces as it is
 
-    def update(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
-        r = float(u[0][0])
-        T = self._T
-        return np.array([x[0] + T * r, r, (r - x[1]) / T])
+    def update(self, t: float, x: Any, u: Any, xp: Namespace = NUMPY) -> Any:
+        r, T = u.lam_dot[0], self._T
+        return xp.vector(x[0] + T * r, r, (r - x[1]) / T)
 
-    def symbolic_update(self, t: Any, x: Any, u: list[Any]) -> Any:
-        r, T = u[0][0], self._T
-        return ca.vertcat(x[0] + T * r, r, (r - x[1]) / T)
+    symbolic_update = symbolic(update)
 
 
 class PathGenerator(Block):
@@ -137,13 +135,14 @@ class PathGenerator(Block):
                     "path (Section 2.2: interpolate with splines)"
                 )
 
-    def output(self, t: float, x: None, u: list[np.ndarray]) -> tuple[np.ndarray, ...]:
+    # one source: the numeric output is the CasADi function itself, called in place
+    def output(self, t: float, x: None, u: Any) -> tuple[np.ndarray, ...]:
         f = self._f
         a = f.args
-        a[0][0], a[1][0], a[2][0] = u[0][0], u[1][0], u[2][0]
+        a[0][0], a[1][0], a[2][0] = u.lam[0], u.lam_dot[0], u.lam_ddot[0]
         f.trigger()
         r = f.res
         return r[0].copy(), r[1].copy(), r[2].copy()
 
-    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> tuple[Any, ...]:
-        return self._f(u[0], u[1], u[2])  # the same CasADi function, as expressions
+    def symbolic_output(self, t: Any, x: None, u: Any) -> tuple[Any, ...]:
+        return self._f(u.lam, u.lam_dot, u.lam_ddot)  # the same CasADi function

@@ -239,13 +239,13 @@ class QPResolution(Block):
             f"{', '.join(active) or 'none'}; violated (sigma >= 0): "
             f"{', '.join(violated) or 'none'}", t, active, violated)
 
-    def output(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> tuple[np.ndarray, ...]:
-        return self._solve(t, x, u[0], u[2])
+    def output(self, t: float, x: np.ndarray, u: Any) -> tuple[np.ndarray, ...]:
+        return self._solve(t, x, u.q, u.pd_dot)
 
-    def update(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
+    def update(self, t: float, x: np.ndarray, u: Any) -> np.ndarray:
         # the next tick's warm start: the same QP solved again from the same (x, u), as
         # output() keeps no cache (a deterministic solver gives the same solution)
-        return self._solve(t, x, u[0], u[2])[0]
+        return self._solve(t, x, u.q, u.pd_dot)[0]
 
 
 class QPConditioning(Block):
@@ -289,8 +289,8 @@ class QPConditioning(Block):
         self._zero_m = np.zeros(self.m)  # f_PC when p_ref is inside
         self._none = np.zeros(self.N)
 
-    def output(self, t: float, x: None, u: list[np.ndarray]) -> tuple[np.ndarray, ...]:
-        p = u[0]
+    def output(self, t: float, x: None, u: Any) -> tuple[np.ndarray, ...]:
+        p = u.p_ref
         sigma, grad = (a.copy() for a in self.cset.evaluate(p, self._rest)[:2])
         if (sigma < 0).all():
             return p.copy(), self._zero_m, sigma, self._none

@@ -11,7 +11,7 @@ import numpy as np
 
 from blocks.named import flatten_state
 
-from ..flat import FlatDiagram (Named inputs and states (blocks.named): every block gets its inputs as a named tuple generated from its declared ports (u.q, still a tuple; the compiled tick builds it with tuple.__new__), a state declared with State(...) is one named tuple in both paths (the symbolic form gets its parts shaped, returns it, the framework flattens it part after part), matrix ports reach the symbolic form as matrices; tunable parameters passed to symbolic methods that take p (blocks.symbolic.parameter_tuple) instead of setattr; blocks.xp: NUMPY/CASADI namespaces and symbolic() for equations written once; Gain and PID written once; port declarations moved to blocks/ports.py (core.py 412 -> 327 lines); bench/single_source.py)
+from ..flat import FlatDiagram
 from .evaluate import Equations
 from .signals import LinearizationError, OperatingPoint
 

@@ -28,7 +28,7 @@ def test_infeasible_qp_raises_with_time_and_violated_constraints(model):
     q[2] = model.params.q_mid[2] - 0.6 * model.params.dq_max[2]
     with pytest.raises(QPSolveError, match=r"QP failed at t=1.25 s: daqp found no solution") \
             as info:
-        qp.output(1.25, qp.initial_state(), [q, np.zeros(5), np.zeros(3)])
+        qp.output(1.25, qp.initial_state(), qp.input_tuple(q, np.zeros(5), np.zeros(3)))
     assert info.value.t == 1.25 and "q3" in info.value.violated
     assert "q3" in str(info.value)
 
