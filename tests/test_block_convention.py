@@ -87,15 +87,15 @@ def test_kinematic_controller_pure_and_state_held():
 
     k = KinematicController(kin, 2.0, 2, 3, period=0.001)
     q = np.array([0.1, 0.2])
-    u = [np.ones(3), np.zeros(3), q]
+    u = k.input_tuple(np.ones(3), np.zeros(3), q)
     y = _pure(k, None, u)
     assert len(calls) == 2  # no state: computed at each call
     x = k.update(0.0, None, u)
     calls.clear()
-    y_held = _pure(k, x, [np.ones(3), np.zeros(3), q.copy()])  # same values, new array
+    y_held = _pure(k, x, k.input_tuple(np.ones(3), np.zeros(3), q.copy()))  # same values
     assert calls == [] and all(np.array_equal(a, b) for a, b in zip(y, y_held, strict=True))
     assert k.update(0.0, x, u) is x  # the sensor held q: the state stays
-    y_new = _pure(k, x, [np.ones(3), np.zeros(3), np.array([0.3, 0.2])])
+    y_new = _pure(k, x, k.input_tuple(np.ones(3), np.zeros(3), np.array([0.3, 0.2])))
     assert len(calls) == 2 and np.array_equal(y_new[2], [0.3, 0.2, 0.0])
 
 

@@ -145,9 +145,9 @@ def test_native_blocks_equal_interpreted(chain):
     ctrl, ctrl_c = (InverseDynamicsJointController(chain, native=flag) for flag in (False, True))
     for _ in range(5):
         x = rng.uniform(-2, 2, 12)
-        u = list(rng.uniform(-1, 1, (3, 6)))
+        u = ctrl.input_tuple(*rng.uniform(-1, 1, (3, 6)))
         np.testing.assert_allclose(ctrl_c.output(0, None, u), ctrl.output(0, None, u),
                                    rtol=1e-12, atol=1e-12)
-        tau = [rng.uniform(-20, 20, 6)]
+        tau = plant.input_tuple(rng.uniform(-20, 20, 6))
         np.testing.assert_allclose(plant_c.derivative(0, x, tau), plant.derivative(0, x, tau),
                                    rtol=1e-11, atol=1e-11)
