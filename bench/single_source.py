@@ -7,9 +7,9 @@ Times, per call (best of ``--repeat`` rounds of ``--number`` calls, in µs):
   (``tuple.__new__(In, (...))``), for 1, 3 and 6 inputs, and reading an input by position
   against by name;
 - one firing of `Gain` and of `PID` (``output`` + ``update``) written once against
-  `blocks.xp` (the library's code), against the same law written for NumPy only (the twin
-  the library had), against the numeric path *generated from* the symbolic one (the block's
-  CasADi Function called with NumPy arrays).
+  `blocks.xp` (the library's code), against the NumPy-only methods they had beside their
+  symbolic twins (the PID's state then a (3, n) array), against the numeric path
+  *generated from* the symbolic one (the block's CasADi Function called with NumPy arrays).
 
     python bench/single_source.py [--number 20000] [--repeat 5] [--json]
 """
@@ -65,15 +65,29 @@ class _TwinGain(Gain):
         return self.k @ u[0] if self._mat else self.k * u[0]
 
 
-def _numpy_only_pid(b: PID, x: np.ndarray, e: np.ndarray) -> tuple[Any, ...]:
-    """The PID law on NumPy only, its state the (3, n) array it was."""
-    d = b._dpole * x[2] + b.kd / (b.Tf + b.T) * (e - x[1])
-    v = b.kp * e + x[0] + d
-    y = np.minimum(np.maximum(v, b.u_min), b.u_max)
-    rate = b.ki * e
-    pushing = np.logical_and(np.not_equal(y, v), np.sign(rate) == np.sign(v - y))
-    rate = np.where(pushing, 0.0, rate)
-    return (y, (y != v).astype(float)), np.vstack([x[0] + b.T * rate, e, d])
+class _TwinPID(PID):
+    """PID with the NumPy-only methods it had beside its symbolic twins: its state the (3, n)
+    array of rows i, e_{k-1}, d_{k-1}; the law in `_law`, called by output and update."""
+
+    def initial_state(self) -> np.ndarray:
+        return np.vstack([self.x0, np.zeros(self.n), np.zeros(self.n)])
+
+    def _law(self, x: np.ndarray, e: np.ndarray) -> tuple[np.ndarray, ...]:
+        d = self._dpole * x[2] + self.kd / (self.Tf + self.T) * (e - x[1])
+        v = self.kp * e + x[0] + d
+        return d, v, np.minimum(np.maximum(v, self.u_min), self.u_max)
+
+    def output(self, t: float, x: Any, u: Any) -> Any:  # type: ignore[override]
+        _, v, y = self._law(x, u[0])
+        return y, (y != v).astype(float)
+
+    def update(self, t: float, x: Any, u: Any) -> Any:  # type: ignore[override]
+        e = u[0]
+        d, v, y = self._law(x, e)
+        rate = self.ki * e
+        pushing = np.logical_and(np.not_equal(y, v), np.sign(rate) == np.sign(v - y))
+        rate = np.where(pushing, 0.0, rate)
+        return np.vstack([x[0] + self.T * rate, e, d])
 
 
 def firings(number: int, repeat: int) -> dict[str, float]:
@@ -81,16 +95,22 @@ def firings(number: int, repeat: int) -> dict[str, float]:
     g, twin = Gain(2.5, n=3), _TwinGain(2.5, n=3)
     u = g.input_tuple(np.array([1.0, -2.0, 4.0]))
     f = check_traceable(g)["output"]
-    pid = PID(2.0, ki=1.0, kd=0.1, n=3, period=0.001, Tf=0.01, u_min=-1.0, u_max=1.0)
+    gains = {"kp": 2.0, "ki": 1.0, "kd": 0.1, "n": 3, "period": 0.001, "Tf": 0.01,
+             "u_min": -1.0, "u_max": 1.0}
+    pid, twin_pid = PID(**gains), _TwinPID(**gains)
     x, e = pid.initial_state(), np.array([0.3, -0.2, 0.9])
     ue = pid.input_tuple(e)
-    flat = np.vstack(list(x))
+    flat = twin_pid.initial_state()
     fns = check_traceable(pid)
     xs = pid.symbolic_state()
 
     def one_source() -> None:
         pid.output(0.0, x, ue)
         pid.update(0.0, x, ue)
+
+    def numpy_twin() -> None:
+        twin_pid.output(0.0, flat, ue)
+        twin_pid.update(0.0, flat, ue)
 
     def from_casadi() -> None:
         fns["output"](0.0, xs, e)
@@ -101,7 +121,7 @@ def firings(number: int, repeat: int) -> dict[str, float]:
         "gain_numpy_twin_us": lambda: twin.output(0.0, None, u),
         "gain_from_casadi_us": lambda: f(0.0, np.zeros(0), u[0]),
         "pid_one_source_us": one_source,
-        "pid_numpy_twin_us": lambda: _numpy_only_pid(pid, flat, e),
+        "pid_numpy_twin_us": numpy_twin,
         "pid_from_casadi_us": from_casadi,
     }, number, repeat)
 

@@ -185,8 +185,9 @@ def test_continuous_model_equals_finite_differences_of_the_block_equations():
                     outputs=["pend.x"])
 
     def f(x):
-        u = d.blocks["law"].output(0.0, None, [x])
-        return d.blocks["pend"].derivative(0.0, x, [np.atleast_1d(u)])
+        law, pend = d.blocks["law"], d.blocks["pend"]
+        u = law.output(0.0, None, law.input_tuple(x))
+        return pend.derivative(0.0, x, pend.input_tuple(np.atleast_1d(u)))
 
     step = 1e-6
     fd = np.column_stack([(f(x0 + step * e) - f(x0 - step * e)) / (2 * step) for e in np.eye(2)])

@@ -5,23 +5,34 @@ from __future__ import annotations
 
 import pickle
 
+import control as ct
 import numpy as np
 import pytest
 
 from blocks import (
+    ODE,
     PID,
+    ButterworthLowPass2,
     Constant,
     DeadZone,
+    Demux,
     DiscreteDerivative,
     DiscreteIntegrator,
+    DiscreteLTI,
+    FirstOrderLowPass,
     Gain,
+    LookupTable,
+    Mux,
     Product,
     RateLimiter,
     Relay,
     Saturation,
+    Scope,
+    Selector,
     StateSpace,
     Sum,
     TimeFunction,
+    TransportDelay,
     UnitDelay,
     ZeroOrderHold,
 )
@@ -63,6 +74,25 @@ def _cases():
         (ZeroOrderHold(n=3, period=0.01), [RNG.normal(size=3)], None),
         (pid, [np.array([0.3, -0.2, 0.9])], pid_x),
         (pid, [np.array([0.0, 5.0, -5.0])], pid.initial_state()),
+        (TransportDelay(0.03, n=2, period=0.01), [RNG.normal(size=2)], RNG.normal(size=(3, 2))),
+        (Mux((2, 1, 3)), [RNG.normal(size=2), RNG.normal(size=1), RNG.normal(size=3)], None),
+        (Demux((2, 1, 3)), [RNG.normal(size=6)], None),
+        (Selector([3, 0, 0], n=4), [RNG.normal(size=4)], None),
+        (Scope({"a": 2, "b": 1}, period=0.01), [RNG.normal(size=2), RNG.normal(size=1)], None),
+        (FirstOrderLowPass(20.0, n=1, period=0.001), [RNG.normal(size=1)], np.array([[0.3]])),
+        (FirstOrderLowPass(20.0, n=3, period=0.001), [RNG.normal(size=3)],
+         RNG.normal(size=(1, 3))),
+        (ButterworthLowPass2(20.0, n=2, period=0.001), [RNG.normal(size=2)],
+         RNG.normal(size=(2, 2))),
+        (DiscreteLTI(ct.ss([[0.0, 1.0], [-4.0, -0.4]], [[0.0, 1.0], [1.0, 0.0]], np.eye(2),
+                           [[0.5, 0.0], [0.0, 0.0]]), period=0.01),
+         [RNG.normal(size=2)], RNG.normal(size=(2, 1))),
+        (DiscreteLTI(ct.tf([1.0], [0.1, 1.0]), period=0.01, channels=3, updated_output=True),
+         [RNG.normal(size=3)], RNG.normal(size=(1, 3))),
+        (LookupTable([0.0, 1.0, 2.0, 3.0], [1.0, -1.0, 0.5, 2.0], n=3, kind="cubic"),
+         [np.array([0.2, 1.5, 2.9])], None),
+        (ODE(lambda t, x, u: -x + np.sin(u), [0.2, 0.1], n_in=2), [RNG.normal(size=2)],
+         RNG.normal(size=2)),
     ]
 
 
@@ -104,7 +134,9 @@ def test_the_one_source_blocks_say_so():
     a second text; the twins that stay are listed here with their one-line reason."""
     one = {Gain: ("output",), PID: ("output", "update"), Saturation: ("output",),
            DeadZone: ("output",), RateLimiter: ("output", "update"), Constant: ("output",),
-           StateSpace: ("output", "derivative"), DiscreteDerivative: ("output", "update")}
+           StateSpace: ("output", "derivative"), DiscreteDerivative: ("output", "update"),
+           ZeroOrderHold: ("output",), UnitDelay: ("update",), Mux: ("output",),
+           Demux: ("output",), Scope: ("output",), ODE: ("output",)}
     for cls, methods in one.items():
         for m in methods:
             assert getattr(getattr(cls, f"symbolic_{m}"), "single_source", False), (cls, m)

@@ -23,7 +23,7 @@ class StateOutput:
     def initial_state(self) -> np.ndarray:
         return self.x0.copy()
 
-    def output(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
+    def output(self, t: float, x: np.ndarray, u: Any) -> np.ndarray:
         return x
 
     symbolic_output = output  # y = x traces as it is

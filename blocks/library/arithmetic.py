@@ -76,7 +76,7 @@ class Sum(Block):
         self.terms = {f"u{i + 1}": "n" for i in range(len(signs))}
         self._s = [1.0 if c == "+" else -1.0 for c in signs]
 
-    def output(self, t: float, x: None, u: list[np.ndarray]) -> np.ndarray:
+    def output(self, t: float, x: None, u: Any) -> np.ndarray:
         if self.signs == "++":
             return u[0] + u[1]
         y = self._s[0] * u[0]
@@ -111,13 +111,14 @@ class Product(Block):
             raise ParameterError(f"Product: parameter 'shapes' {tuple(sizes)} do not broadcast")
         self.factors = {f"u{i + 1}": s for i, s in enumerate(sizes)}
 
-    def output(self, t: float, x: None, u: list[np.ndarray]) -> np.ndarray:
+    def output(self, t: float, x: None, u: Any) -> np.ndarray:
         y = u[0] * u[1]
         for v in u[2:]:
             y = y * v
         return y if y.shape == (self.n,) else np.broadcast_to(y, (self.n,)).copy()
 
-    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
+    # a twin: NumPy broadcasts a scalar factor and copies, CasADi repeats it (ca.repmat)
+    def symbolic_output(self, t: Any, x: None, u: Any) -> Any:
         y = u[0] * u[1]  # CasADi's * is elementwise and broadcasts a 1x1, as NumPy's does
         for v in u[2:]:
             y = y * v

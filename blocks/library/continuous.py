@@ -87,15 +87,15 @@ class ODE(Block):
     def initial_state(self) -> np.ndarray:
         return self.x0.copy()
 
-    def output(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
-        return x.copy()
+    def output(self, t: float, x: Any, u: Any, xp: Namespace = NUMPY) -> Any:
+        return xp.copy(x)
 
-    def symbolic_output(self, t: Any, x: Any, u: list[Any]) -> Any:
-        return x
+    symbolic_output = symbolic(output)
 
-    def derivative(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
-        return np.asarray(self.rhs(t, x, u[0]), float)
+    def derivative(self, t: float, x: np.ndarray, u: Any) -> np.ndarray:
+        return np.asarray(self.rhs(t, x, u.u), float)
 
-    def symbolic_derivative(self, t: Any, x: Any, u: list[Any]) -> Any:
-        return column(traced(self, "rhs", self.rhs, t, x, u[0]), self.n_x,
+    # a twin: the user's rhs, called with symbols (and its failure to trace named)
+    def symbolic_derivative(self, t: Any, x: Any, u: Any) -> Any:
+        return column(traced(self, "rhs", self.rhs, t, x, u.u), self.n_x,
                       f"block {self.name!r} rhs(t, x, u)")

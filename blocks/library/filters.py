@@ -161,47 +161,50 @@ class DiscreteLTI(Block):
             return self._a1 * x + self._b1 * u
         return self.A.dot(x) + (self._b * u if self._siso else self.B.dot(u)[:, None])
 
-    def output(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
+    def output(self, t: float, x: np.ndarray, u: Any) -> np.ndarray:
         if self.updated_output:  # y = C_orig x_{k+1} + D_orig u
             if self._plain:  # y = the first row of x_{k+1}, computed alone
                 form = self._form
+                uu = u.u
                 if form == 1:
-                    return np.array([self._a1 * x.item() + self._b1 * u[0].item()])
+                    return np.array([self._a1 * x.item() + self._b1 * uu.item()])
                 if form == 2:
-                    return self._a1 * x[0] + self._b1 * u[0]
+                    return self._a1 * x[0] + self._b1 * uu
                 if self._siso:
-                    return self._a_row0.dot(x) + self._b1 * u[0]
-            xn = self._next(x, u[0])
+                    return self._a_row0.dot(x) + self._b1 * uu
+            xn = self._next(x, u.u)
             if self._plain:
                 return xn[0]
             if self._siso:
-                return self._c0.dot(xn) + self._d0 * u[0]
-            return self._C0.dot(xn[:, 0]) + self._D0.dot(u[0])
+                return self._c0.dot(xn) + self._d0 * u.u
+            return self._C0.dot(xn[:, 0]) + self._D0.dot(u.u)
         if self._siso:
-            return self._c.dot(x) + self._d * u[0]
-        return self.C.dot(x[:, 0]) + self.D.dot(u[0])
+            return self._c.dot(x) + self._d * u.u
+        return self.C.dot(x[:, 0]) + self.D.dot(u.u)
 
-    def update(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
-        return self._next(x, u[0])
+    def update(self, t: float, x: np.ndarray, u: Any) -> np.ndarray:
+        return self._next(x, u.u)
 
-    # symbolic form: x is the (order, channels) state flattened row by row
+    # a twin: the numeric form takes plain-float and per-channel fast paths, the symbolic
+    # one the matrices; x is the (order, channels) state flattened row by row (the same
+    # layout; tests/test_one_source.py checks they agree)
     def _symbolic_next(self, x: Any, u: Any) -> Any:
         X = ca.reshape(x, self.channels, self.order).T
         if self._siso:
             return ca.mtimes(ca.DM(self.A), X) + ca.mtimes(ca.DM(self._b), u.T)
         return ca.mtimes(ca.DM(self.A), X) + ca.mtimes(ca.DM(self.B), u)
 
-    def symbolic_output(self, t: Any, x: Any, u: list[Any]) -> Any:
+    def symbolic_output(self, t: Any, x: Any, u: Any) -> Any:
         if self.updated_output:
-            X, C, D = self._symbolic_next(x, u[0]), self._C0, self._D0
+            X, C, D = self._symbolic_next(x, u.u), self._C0, self._D0
         else:
             X, C, D = ca.reshape(x, self.channels, self.order).T, self.C, self.D
         if self._siso:
-            return ca.mtimes(ca.DM(C[0]).T, X).T + float(D[0, 0]) * u[0]
-        return ca.mtimes(ca.DM(C), X) + ca.mtimes(ca.DM(D), u[0])
+            return ca.mtimes(ca.DM(C[0]).T, X).T + float(D[0, 0]) * u.u
+        return ca.mtimes(ca.DM(C), X) + ca.mtimes(ca.DM(D), u.u)
 
-    def symbolic_update(self, t: Any, x: Any, u: list[Any]) -> Any:
-        return ca.reshape(self._symbolic_next(x, u[0]).T, -1, 1)
+    def symbolic_update(self, t: Any, x: Any, u: Any) -> Any:
+        return ca.reshape(self._symbolic_next(x, u.u).T, -1, 1)
 
 
 def check_cutoff(block: str, alpha: float, period: Any, name: str = "alpha") -> float:

@@ -59,14 +59,15 @@ class FunctionBlock(Block):
         self.feedthrough = check_flag("FunctionBlock", "feedthrough", feedthrough)
         self._sizes = tuple(self.output_sizes.values())
 
-    def output(self, t: float, x: None, u: list[np.ndarray]) -> Any:
+    def output(self, t: float, x: None, u: Any) -> Any:
         y = self.fn(t, *u)
         if len(self._sizes) == 1:
             return np.asarray(y, float).reshape(self._sizes[0])
         return tuple(np.asarray(v, float).reshape(n)
                      for v, n in zip(y, self._sizes, strict=True))
 
-    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
+    # a twin: the user's fn, called with symbols (and its failure to trace named)
+    def symbolic_output(self, t: Any, x: None, u: Any) -> Any:
         y = traced(self, "fn", self.fn, t, *u)
         ys = (y,) if len(self._sizes) == 1 else tuple(y)
         return tuple(column(v, n, f"block {self.name!r} output {p.name!r}")

@@ -66,16 +66,16 @@ class BouncingBall(Block):
         """[h, v, flying (1) or at rest (0)]."""
         return np.array([self.h0, self.v0, 1.0])
 
-    def output(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> tuple:
+    def output(self, t: float, x: np.ndarray, u: Any) -> tuple:
         return x[0:1].copy(), x[1:2].copy()
 
-    def derivative(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
+    def derivative(self, t: float, x: np.ndarray, u: Any) -> np.ndarray:
         return np.array([x[1], -self.g * x[2], 0.0]) * x[2]
 
-    def event_indicators(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
+    def event_indicators(self, t: float, x: np.ndarray, u: Any) -> np.ndarray:
         return np.array([x[0] if x[2] else 1.0])
 
-    def handle_event(self, t: float, x: np.ndarray, u: list[np.ndarray],
+    def handle_event(self, t: float, x: np.ndarray, u: Any,
                      crossed: np.ndarray | None) -> np.ndarray:
         """An impact: reverse and damp the speed (only when falling onto the ground)."""
         if crossed is None or crossed[0] >= 0 or x[1] >= 0:
@@ -129,17 +129,17 @@ class HysteresisRelay(Block):
         """[mode]: 1 on, 0 off (constant between events)."""
         return np.array([1.0 if self.on else 0.0])
 
-    def output(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
+    def output(self, t: float, x: np.ndarray, u: Any) -> np.ndarray:
         return np.array([self.y_on if x[0] else self.y_off])
 
-    def derivative(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
+    def derivative(self, t: float, x: np.ndarray, u: Any) -> np.ndarray:
         return np.zeros(1)
 
-    def event_indicators(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
+    def event_indicators(self, t: float, x: np.ndarray, u: Any) -> np.ndarray:
         """On: u - u_off (off when it reaches <= 0); off: u - u_on (on when it gets > 0)."""
-        return np.array([u[0][0] - (self.u_off if x[0] else self.u_on)])
+        return np.array([u.u[0] - (self.u_off if x[0] else self.u_on)])
 
-    def handle_event(self, t: float, x: np.ndarray, u: list[np.ndarray],
+    def handle_event(self, t: float, x: np.ndarray, u: Any,
                      crossed: np.ndarray | None) -> np.ndarray:
         if crossed is None:
             return x

@@ -37,8 +37,8 @@ class DiscreteIntegrator(StateOutput, Block):
         super().__init__(n, period=period, x0=x0)
         self._T = float(self.period)
 
-    def update(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
-        return x + self._T * u[0]
+    def update(self, t: float, x: np.ndarray, u: Any) -> np.ndarray:
+        return x + self._T * u.u
 
     symbolic_update = update  # plain arithmetic: the same code traces
 

@@ -89,8 +89,8 @@ class LookupTable(Block):
         self._f = interp1d(bp, self.values, kind=kind, bounds_error=False, fill_value=fill,
                            assume_sorted=True)
 
-    def output(self, t: float, x: None, u: list[np.ndarray]) -> np.ndarray:
-        q = u[0]
+    def output(self, t: float, x: None, u: Any) -> np.ndarray:
+        q = u.u
         outside = (q < self._lo) | (q > self._hi)
         if outside.any():
             if self.extrapolate == "error":
@@ -112,13 +112,15 @@ class LookupTable(Block):
                     "run raises LookupRangeError there)")
         return None
 
-    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
+    # a twin: the numeric form is SciPy's interpolant and raises out of range, the symbolic
+    # one the same pieces in closed form (test_compiled_library.py: equal everywhere)
+    def symbolic_output(self, t: Any, x: None, u: Any) -> Any:
         """The interpolant in closed form; +inf where the numeric block refuses the query.
 
         A query outside the table with ``extrapolate="error"`` gives +inf: the compiled run
         then stops with a `NonFiniteValueError` naming this output and `symbolic_failure`.
         """
-        q = u[0]
+        q = u.u
         if self.extrapolate == "hold":
             q = ca.fmin(ca.fmax(q, self._lo), self._hi)
         y = _PIECEWISE[self.kind](self, q)

@@ -5,10 +5,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-import casadi as ca
 import numpy as np
 
 from ..core import Block, Input, Inputs, Output, Outputs, ParameterError, check_size
+from ..xp import NUMPY, Namespace, symbolic
 
 __all__ = ["Mux", "Demux", "Selector"]
 
@@ -46,11 +46,10 @@ class Mux(_Parts, Block):
     u = Inputs("parts", doc="u1, u2, ...: the pieces, in order")
     y = Output("n", feedthrough=True, doc="the concatenated signal")
 
-    def output(self, t: float, x: None, u: list[np.ndarray]) -> np.ndarray:
-        return np.concatenate(u)
+    def output(self, t: float, x: None, u: Any, xp: Namespace = NUMPY) -> Any:
+        return xp.concat(*u)
 
-    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
-        return ca.vertcat(*u)
+    symbolic_output = symbolic(output)
 
 
 class Demux(_Parts, Block):
@@ -72,14 +71,12 @@ class Demux(_Parts, Block):
         super().__init__(sizes, period=period)
         self._cuts = np.cumsum(self.sizes)[:-1].tolist()
 
-    def output(self, t: float, x: None, u: list[np.ndarray]) -> Any:
-        pieces = [p.copy() for p in np.split(u[0], self._cuts)]
+    def output(self, t: float, x: None, u: Any, xp: Namespace = NUMPY) -> Any:
+        ends = [0, *self._cuts, self.n]
+        pieces = [xp.copy(u.u[a:b]) for a, b in zip(ends[:-1], ends[1:], strict=True)]
         return pieces[0] if len(pieces) == 1 else tuple(pieces)
 
-    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
-        ends = [0, *self._cuts, self.n]
-        pieces = [u[0][a:b] for a, b in zip(ends[:-1], ends[1:], strict=True)]
-        return pieces[0] if len(pieces) == 1 else tuple(pieces)
+    symbolic_output = symbolic(output)
 
 
 class Selector(Block):
@@ -113,8 +110,9 @@ class Selector(Block):
         self.indices = np.array(idx, dtype=int)
         self.m = len(idx)
 
-    def output(self, t: float, x: None, u: list[np.ndarray]) -> np.ndarray:
-        return u[0][self.indices]
+    def output(self, t: float, x: None, u: Any) -> np.ndarray:
+        return u.u[self.indices]
 
-    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
-        return u[0][self.indices.tolist()]
+    # a twin: NumPy indexes with the index array (faster), CasADi only with a list
+    def symbolic_output(self, t: Any, x: None, u: Any) -> Any:
+        return u.u[self.indices.tolist()]

@@ -18,6 +18,7 @@ from ..core import (
     check_broadcast,
     check_size,
 )
+from ..xp import NUMPY, Namespace, symbolic
 from ._state import StateOutput
 
 __all__ = ["ZeroOrderHold", "NoisyZeroOrderHold", "UnitDelay", "TransportDelay"]
@@ -41,11 +42,10 @@ class ZeroOrderHold(Block):
         super().__init__(period=period)
         self.n = check_size("ZeroOrderHold", "n", n)
 
-    def output(self, t: float, x: None, u: list[np.ndarray]) -> np.ndarray:
-        return u[0].copy()
+    def output(self, t: float, x: None, u: Any, xp: Namespace = NUMPY) -> Any:
+        return xp.copy(u.u)
 
-    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
-        return u[0]
+    symbolic_output = symbolic(output)
 
 
 class NoisyZeroOrderHold(ZeroOrderHold):
@@ -95,11 +95,11 @@ class NoisyZeroOrderHold(ZeroOrderHold):
         self._t_last = -1.0
         return None
 
-    def output(self, t: float, x: None, u: list[np.ndarray]) -> np.ndarray:
+    def output(self, t: float, x: None, u: Any) -> np.ndarray:
         if t != self._t_last:  # one draw per sample, however often the output is read
             self._t_last = t
             self._e = self.std * self._rng.standard_normal(self.n)
-        return u[0] + self._e
+        return u.u + self._e
 
     def snapshot_state(self) -> dict[str, Any]:
         """The noise generator's state and the last sample's noise (what a run depends on
@@ -119,7 +119,8 @@ class NoisyZeroOrderHold(ZeroOrderHold):
         order as ``count`` calls of ``standard_normal(n)``)."""
         return self.std * np.random.default_rng(self._seed).standard_normal((count, self.n))
 
-    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
+    # a twin: the numeric form draws the noise, the symbolic one reads it from the stream
+    def symbolic_output(self, t: Any, x: None, u: Any) -> Any:
         """u + e_k, e_k this sample's row of the stream (``stream_value``, set by the
         compiled mode while tracing)."""
         e = getattr(self, "stream_value", None)
@@ -128,7 +129,7 @@ class NoisyZeroOrderHold(ZeroOrderHold):
                 f"block {self.name!r} (NoisyZeroOrderHold): its noise is a stream "
                 "(symbolic_stream) that only the compiled mode feeds; trace it with "
                 "check_traceable(block, stream=n)")
-        return u[0] + e
+        return u.u + e
 
 
 class UnitDelay(StateOutput, Block):
@@ -145,11 +146,10 @@ class UnitDelay(StateOutput, Block):
     u = Input("n", doc="signal")
     y = Output("n", doc="signal one period ago")
 
-    def update(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
-        return u[0].copy()
+    def update(self, t: float, x: Any, u: Any, xp: Namespace = NUMPY) -> Any:
+        return xp.copy(u.u)
 
-    def symbolic_update(self, t: Any, x: Any, u: list[Any]) -> Any:
-        return u[0]
+    symbolic_update = symbolic(update)
 
 
 class TransportDelay(Block):
@@ -192,15 +192,17 @@ class TransportDelay(Block):
         """The last s inputs, oldest first (row 0 is this tick's output)."""
         return np.tile(self.x0, (self.steps, 1))
 
-    def output(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
+    def output(self, t: float, x: np.ndarray, u: Any) -> np.ndarray:
         return x[0].copy()
 
-    def update(self, t: float, x: np.ndarray, u: list[np.ndarray]) -> np.ndarray:
-        return np.vstack([x[1:], u[0][None, :]])
+    def update(self, t: float, x: np.ndarray, u: Any) -> np.ndarray:
+        return np.vstack([x[1:], u.u[None, :]])
 
-    # symbolic form: the (steps, n) buffer flattened row by row, oldest first
-    def symbolic_output(self, t: Any, x: Any, u: list[Any]) -> Any:
+    # a twin: the numeric buffer is a (steps, n) array shifted by np.vstack, the symbolic one
+    # that array flattened row by row (the same layout), shifted by ca.vertcat
+    # (tests/test_one_source.py checks they agree)
+    def symbolic_output(self, t: Any, x: Any, u: Any) -> Any:
         return x[:self.n]
 
-    def symbolic_update(self, t: Any, x: Any, u: list[Any]) -> Any:
-        return ca.vertcat(x[self.n:], u[0])
+    def symbolic_update(self, t: Any, x: Any, u: Any) -> Any:
+        return ca.vertcat(x[self.n:], u.u)

@@ -12,9 +12,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-import numpy as np
-
 from ..core import Block, Inputs, Outputs, ParameterError, check_size
+from ..xp import NUMPY, Namespace, symbolic
 
 __all__ = ["Scope", "scope_log"]
 
@@ -40,11 +39,10 @@ class Scope(Block):
                                  f"name -> size, got {signals!r}")
         self.signals = {k: check_size("Scope", f"signals[{k!r}]", v) for k, v in signals.items()}
 
-    def output(self, t: float, x: None, u: list[np.ndarray]) -> Any:
-        return u[0].copy() if len(u) == 1 else tuple(v.copy() for v in u)
+    def output(self, t: float, x: None, u: Any, xp: Namespace = NUMPY) -> Any:
+        return xp.copy(u[0]) if len(u) == 1 else tuple(xp.copy(v) for v in u)
 
-    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
-        return u[0] if len(u) == 1 else tuple(u)
+    symbolic_output = symbolic(output)
 
 
 def scope_log(diagram: Any) -> list[str]:

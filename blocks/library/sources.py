@@ -61,8 +61,9 @@ class TimeFunction(Block):
         self.fn = check_callable("TimeFunction", "fn", fn)
         self.n = check_size("TimeFunction", "n", n)
 
-    def output(self, t: float, x: None, u: list[np.ndarray]) -> np.ndarray:
+    def output(self, t: float, x: None, u: Any) -> np.ndarray:
         return np.asarray(self.fn(t), dtype=float).reshape(self.n)
 
-    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
+    # a twin: the user's fn, called with a symbol (and its failure to trace named)
+    def symbolic_output(self, t: Any, x: None, u: Any) -> Any:
         return column(traced(self, "fn", self.fn, t), self.n, f"block {self.name!r} fn(t)")
