@@ -1,14 +1,13 @@
 """What the named input tuples cost in the interpreted Section 7 run, measured in one process.
 
 Two simulators of the same diagram alternate, run after run: one as shipped, one whose
-compiled ticks build every block's named tuple of inputs twice (``new(In, new(In, (...)))``,
-the second from the first: the same blocks, the same numbers, one more construction per
-firing; the integration stages' calls, outside the ticks, are not doubled). The difference
-of their CPU times is the cost of one named-tuple construction per
-firing over the whole run; it is reported per run, per tick and per firing, beside the run's
-own per-tick time and the machine load (``os.getloadavg``) before and after. CPU time
-(``time.process_time``) and the best of ``--runs`` are the steadier figures on a shared
-machine.
+compiled ticks build every block's named tuple of inputs twice (``new(In, (...)) and
+new(In, (...))``: the same blocks, the same numbers, one more construction per firing; the
+integration stages' calls, outside the ticks, are not doubled). The difference of their CPU
+times is the cost of one named-tuple construction per firing over the whole run; it is
+reported per run, per call and as a share of the run, beside the run's own per-tick time
+and the machine load (``os.getloadavg``) before and after. CPU time (``time.process_time``)
+and the best of ``--runs`` are the steadier figures on a shared machine.
 
     python bench/named_inputs.py [--runs 5] [--json]
 """
@@ -39,8 +38,8 @@ def _twice(pattern: Any, refs: Any, freeze: Any, label: str) -> Tick:
     tick = _SHIPPED(pattern, refs, freeze, label)
     src = "".join(linecache.getlines(tick.code.co_filename))
     env = dict(tick.fn.__globals__)
-    exec(compile(_NAMED.sub(r"new(\1, new(\1, (\2,)))", src), tick.code.co_filename, "exec"),
-         env)
+    doubled = _NAMED.sub(r"(new(\1, (\2,)) and new(\1, (\2,)))", src)
+    exec(compile(doubled, tick.code.co_filename, "exec"), env)
     return Tick(env["tick"], tick.lines)
 
 

@@ -17,7 +17,6 @@ import weakref
 from collections.abc import Callable
 from fractions import Fraction
 from math import gcd, lcm
-from operator import itemgetter
 from types import TracebackType
 from typing import Any
 
@@ -38,16 +37,13 @@ _serial = itertools.count()
 
 
 def _getter(idx: tuple[int, ...], named: type) -> Callable[[list[Any]], tuple[Any, ...]]:
-    """vals -> the block's inputs as its named tuple (`blocks.named`), built by C calls."""
-    new = tuple.__new__
-    if len(idx) >= 2:
-        get = itemgetter(*idx)
-        return lambda v: new(named, get(v))
-    if len(idx) == 1:
-        i = idx[0]
-        return lambda v: new(named, (v[i],))
-    empty = named()
-    return lambda v: empty
+    """vals -> the block's inputs as its named tuple (`blocks.named`): one generated lambda,
+    the slots indexed inline (the integration stages and the event guards call it)."""
+    if not idx:
+        empty = named()
+        return lambda v: empty
+    slots = ", ".join(f"v[{i}]" for i in idx)
+    return eval(f"lambda v: new(named, ({slots},))", {"new": tuple.__new__, "named": named})
 
 
 class Entry:
