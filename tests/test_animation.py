@@ -13,7 +13,7 @@ import casadi as ca
 import numpy as np
 import pytest
 from PIL import Image
-from seeing import bad_results_files
+from helpers.seeing import bad_results_files
 
 from diagrams.cases.section7 import build_section7
 from diagrams.cli import main

@@ -16,7 +16,7 @@ import sys
 import casadi as ca
 import numpy as np
 import pytest
-from seeing import bad_results_files
+from helpers.seeing import bad_results_files
 
 from diagrams.cases.section7 import build_section7
 from diagrams.fig1.animation import AnimationError
