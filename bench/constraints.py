@@ -7,9 +7,11 @@ Run: /work/venv/bin/python bench/constraints.py [--json]
   (a standard-DH chain with PUMA-like lengths, built here; not the project's robot model).
 * Bound functions (eqs 22-23, 30-31) with 1 and 2 active constraints, the compiled checks
   PCBoundCheck / RRBoundCheck, BoundMonitor.record and the SAA constraints (11)-(12).
-* The exact bound (`blocks.constraints.exact`, the LP over the switched fields) for h = 1..4
-  active constraints: the compiled closed form against HiGHS (`scipy.optimize.linprog`), and
-  eq (22)/(30) alone against the whole per-tick check (eq 22/30 and the exact bound).
+* The exact bound (`blocks.constraints.exact`, the LP over the switched fields) for h = 1..6
+  active constraints: the compiled closed form (h <= 3) or simplex (4 <= h <= 6,
+  `blocks.constraints.exact_lp`) against HiGHS (`scipy.optimize.linprog`), eq (22)/(30)
+  alone against the whole per-tick check (eq 22/30 and the exact bound), and the compiled
+  mode's form over 18 constraints per tick for h = 0..7 active.
 
 ``--json`` prints the figures as one JSON object (label -> µs per call) instead.
 """
@@ -26,7 +28,12 @@ import numpy as np
 
 from blocks.constraints import BoundMonitor, PCBoundCheck, RRBoundCheck, pc_bound, rr_bound
 from blocks.constraints.bounds import GRAD_TOL, RTOL, _gains, _paper_numeric
-from blocks.constraints.exact import exact_amplitude, exact_amplitude_highs
+from blocks.constraints.exact import (
+    CLOSED_FORM_MAX_H,
+    exact_amplitude,
+    exact_amplitude_highs,
+    symbolic_exact,
+)
 from blocks.constraints.speed import sigma_SA_J, sigma_SA_W
 from diagrams.cases.section7.constraints import pca_canvas, rrs_constraints
 
@@ -77,23 +84,44 @@ def row(label: str, fn, number: int) -> None:
 
 
 def exact_rows(rng: np.random.Generator) -> None:
-    """The exact bound per h: closed form, HiGHS; the paper's bound alone and the whole check."""
+    """The exact bound per h: closed form (h <= 3) or simplex (4 <= h <= 6), HiGHS; the
+    paper's bound alone and the whole check; the compiled mode's symbolic form per tick."""
     say("Exact bound (LP over the switched fields), µs per call")
-    for h in (1, 2, 3, 4):
-        G = rng.normal(size=(6, h))
+    for h in (1, 2, 3, 4, 5, 6):
+        G = rng.normal(size=(3, h))  # rank 3: more active constraints than the redundancy
         gram, d = G.T @ G, np.abs(rng.normal(size=h))  # positive terms: a real LP
         names = tuple(map(str, range(h)))
         exact_amplitude(d, gram, GRAD_TOL)  # build (and cache) the compiled closed form
-        if h <= 3:
-            row(f"exact h={h}: closed form (compiled CasADi)",
-                lambda d=d, g=gram: exact_amplitude(d, g, GRAD_TOL), 5_000)
+        how = "closed form" if h <= CLOSED_FORM_MAX_H else "simplex"
+        row(f"exact h={h}: {how} (compiled CasADi)",
+            lambda d=d, g=gram: exact_amplitude(d, g, GRAD_TOL), 5_000)
         row(f"exact h={h}: HiGHS (scipy linprog)",
             lambda d=d, g=gram: exact_amplitude_highs(d, g, GRAD_TOL), 100)
         row(f"eq (22)/(30) alone h={h}",
             lambda d=d, g=gram: _paper_numeric(d, g, GRAD_TOL, RTOL), 5_000)
         row(f"per-tick check h={h}: eq (22)/(30) + exact (_gains)",
             lambda d=d, g=gram, nm=names: _gains(d, g, nm, None, "", GRAD_TOL, RTOL, False),
-            5_000 if h <= 3 else 100)
+            5_000)
+    compiled_rows(rng)
+
+
+def compiled_rows(rng: np.random.Generator) -> None:
+    """The compiled mode's form (`symbolic_exact` over N = 18 constraints, generated as C):
+    per tick with h = 0..7 active (h > 6: unavailable, nothing solved)."""
+    from blocks.compiled import CompiledFunction
+
+    N = 18
+    t, g, a = ca.SX.sym("t", N), ca.SX.sym("g", N, N), ca.SX.sym("a", N)
+    fn = CompiledFunction(ca.Function("exact_18", [t, g, a], list(
+        symbolic_exact(t, g, a, GRAD_TOL))), jit=True)
+    G = rng.normal(size=(3, N))
+    fn.args[0][...] = np.abs(rng.normal(size=N))
+    fn.args[1][...] = (G.T @ G).ravel(order="F")
+    say("Exact bound in compiled form (N = 18, as the RRS law), µs per tick")
+    for h in (0, 1, 2, 3, 4, 5, 6, 7):
+        fn.args[2][...] = 0.0
+        fn.args[2][:h] = 1.0
+        row(f"compiled symbolic_exact, h={h} active", fn.trigger, 5_000)
 
 
 def main() -> None:

@@ -202,3 +202,9 @@ def test_section7_compiled_equals_interpreted(case):
         s.pop("plant", None)
     assert_same_summary(got, want)
     assert cc.summary["t_finish"] == case.summary["t_finish"]
+    # the exact bound (issue 18): the compiled law computes it at every active tick
+    for law in ("pca", "rrs"):
+        e_c, e_i = cc.summary["u_plus"][law]["exact"], case.summary["u_plus"][law]["exact"]
+        assert_same_summary(e_c, e_i)
+        assert e_c["unavailable"] == [] and e_c["max_bound"] > 0
+    assert cc.summary["u_plus"]["rrs"]["exact"]["ticks_below"] == 20

@@ -12,13 +12,18 @@ import pytest
 from blocks.constraints import pc_bound, rr_bound
 from blocks.constraints.bounds import GRAD_TOL, RTOL, _gains
 from blocks.constraints.exact import (
+    LP_MAX_H,
+    UNAVAILABLE,
     exact_amplitude,
     exact_amplitude_highs,
     switched_columns,
     symbolic_exact,
 )
+from blocks.constraints.exact_lp import lp_function, lp_parts
 
 TOL = GRAD_TOL
+#: An amplitude above this holds nothing in practice (1e6 times the Section 7 gains).
+HUGE = 1e6
 
 
 def _case(rng, h, m=None, parallel=False):
@@ -151,7 +156,7 @@ def _brute_force(d, gram, steps, rng):
     return best
 
 
-@pytest.mark.parametrize("h,steps", [(1, 1), (2, 100), (3, 20)])
+@pytest.mark.parametrize("h,steps", [(1, 1), (2, 100), (3, 20), (4, 8)])
 def test_random_gram_matrices_against_brute_force(h, steps):
     rng = np.random.default_rng(4 + h)
     for k in range(25):
@@ -183,33 +188,75 @@ def test_dependent_gradients_get_a_bound_or_infeasible():
     assert _paper(g, np.array([0.3, -0.4])).exact == pytest.approx(0.3, rel=1e-12)
 
 
-def test_h4_by_highs_and_the_closed_form_agree_below():
+def test_the_closed_form_and_the_simplex_agree_with_highs():
+    """h <= 3: the closed form; 4 <= h <= LP_MAX_H: the simplex (exact_lp), also on low-rank
+    Gram matrices (more active constraints than the redundancy, as for the RRS) and
+    duplicated gradients; above: HiGHS itself."""
     rng = np.random.default_rng(9)
     for h in (1, 2, 3):
         for _ in range(40):
             G, d = _case(rng, h, parallel=True)
             assert exact_amplitude(d, G.T @ G, TOL) == pytest.approx(
                 exact_amplitude_highs(d, G.T @ G, TOL), rel=1e-6, abs=1e-12)
-    G, d = _case(rng, 4)
+    kinds = {"finite": 0, "huge": 0}
+    for k in range(300):
+        h = 4 + k % (LP_MAX_H - 3)
+        G, d = _case(rng, h, m=int(rng.integers(1, 8)), parallel=k % 5 == 0)
+        if k % 7 == 0:
+            G[:, 2] = G[:, 0]  # a duplicated gradient: repeated columns, ties
+        a, ref = (f(d, G.T @ G, TOL) for f in (exact_amplitude, exact_amplitude_highs))
+        if max(a, ref) > HUGE:  # nearly infeasible: where inf begins is each solver's
+            kinds["huge"] += 1  # tolerance (1e-9 here, 1e-7 in HiGHS); both say no gain
+            assert min(a, ref) > HUGE, (h, a, ref)
+            continue
+        kinds["finite"] += 1
+        assert a == pytest.approx(ref, rel=1e-7, abs=1e-12), (h, a, ref)
+    assert kinds["finite"] > 100 and kinds["huge"] > 30  # both outcomes are exercised
+    G, d = _case(rng, LP_MAX_H + 1, m=8)
     assert exact_amplitude(d, G.T @ G, TOL) == exact_amplitude_highs(d, G.T @ G, TOL)
 
 
+def test_the_simplex_says_when_it_did_not_finish():
+    """A tableau neither optimal nor unbounded is 'unsolved', never a bound: one step is too
+    few for this case, every step of `lp_function` is enough."""
+    rng = np.random.default_rng(3)
+    start, improve, _, finish = lp_parts(5, TOL)
+    for _ in range(200):
+        G, d = _case(rng, 5, m=3)
+        d = np.abs(d)
+        v = improve(start(d, G.T @ G))
+        if float(finish(v)[2]) < 0.5:
+            break
+    else:
+        pytest.fail("no case needed more than one step")
+    amp, feas, solved = (float(x) for x in lp_function(5, TOL)(d, G.T @ G))
+    assert solved == 1.0 and amp == pytest.approx(exact_amplitude_highs(d, G.T @ G, TOL),
+                                                  rel=1e-7)
+
+
 def test_symbolic_over_an_active_set_equals_numeric():
-    """The compiled mode's form: the first h <= 3 active rows of N = 5; inf at h = 4."""
-    N = 5
+    """The compiled mode's form: the first h <= LP_MAX_H active rows of N = 8, the very
+    numbers of the numeric path; above, UNAVAILABLE (never a bound)."""
+    N = 8
     t, g, a = ca.SX.sym("t", N), ca.SX.sym("g", N, N), ca.SX.sym("a", N)
     f = ca.Function("f", [t, g, a], list(symbolic_exact(t, g, a, TOL)))
     rng = np.random.default_rng(11)
-    for _ in range(60):
-        G, d = _case(rng, N, m=6, parallel=True)
+    seen = set()
+    for k in range(90):
+        G, d = _case(rng, N, m=int(rng.integers(2, 7)), parallel=True)
         gram = G.T @ G
-        mask = rng.random(N) < 0.5
+        mask = np.zeros(N, bool)
+        mask[rng.choice(N, k % (N + 1), replace=False)] = True
         amp, feas = (float(v) for v in f(d, gram, mask.astype(float)))
         idx = np.flatnonzero(mask)
-        if idx.size > 3:
-            assert amp == math.inf and feas == 0.0
+        seen.add(idx.size)
+        if idx.size > LP_MAX_H:
+            assert feas == UNAVAILABLE and amp == 0.0
             continue
         want = exact_amplitude(d[idx], gram[np.ix_(idx, idx)], TOL)
         assert (feas == 1.0) == math.isfinite(want)
         if math.isfinite(want):
             assert amp == pytest.approx(want, rel=1e-12, abs=1e-14)
+        else:
+            assert feas == 0.0
+    assert seen == set(range(N + 1))

@@ -93,6 +93,12 @@ def _check_status_outputs(fmu, native):
         ok = st < 2
         assert np.abs(b[ok] - b_ref[ok]).max() <= 1e-9 * max(np.abs(b_ref).max(), 1.0)
         assert (b[~ok] == 0).all()
+    for role in ("pc", "rr"):  # the exact bound (blocks.constraints.exact) at every tick
+        feas = fmu[f"controller.exact_feasible_{role}"][:, 0]
+        assert np.array_equal(feas, native[f"controller.exact_feasible_{role}"][:, 0])
+        e, e_ref = fmu[f"controller.exact_{role}"][:, 0], native[f"controller.exact_{role}"][:, 0]
+        assert np.abs(e - e_ref).max() <= 1e-9 * max(np.abs(e_ref).max(), 1.0)
+        assert e.max() > 0 and (feas == 1).all()
     st = fmu["controller.status_rr"][:, 0]
     assert (st == 1).sum() > 10  # the bound above the gain u_SMb
     assert (st == 2).sum() > 10  # transversality fails

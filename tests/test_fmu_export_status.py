@@ -155,3 +155,23 @@ def test_bound_status_numeric_and_symbolic_forms_agree(bound, trans, gain, value
     fn = ca.Function("f", sym, list(blk.symbolic_output(0.0, None, sym)))
     sv, sc = fn(bound, trans, gain)
     assert (float(sv), float(sc)) == (value, code)
+
+
+def test_the_exact_bound_output_is_the_native_one_at_every_tick(case_run):
+    """``exact_rr`` / ``exact_feasible_rr`` of the exported controller (the compiled form of
+    blocks.constraints.exact: closed form to h = 3, the simplex of exact_lp to h = 6) against
+    the native laws (HiGHS above h = 3) at every tick, through more active constraints than
+    the rank (the Panda: h >= 4)."""
+    fmu, native, _, rank, name, _ = case_run
+    active = (fmu["controller.phi_rr"] >= 0).sum(axis=1)
+    for role in ("pc", "rr"):
+        feas = fmu[f"controller.exact_feasible_{role}"][:, 0]
+        ref = native[f"controller.exact_feasible_{role}"][:, 0]
+        assert not (feas == -1).any() and np.array_equal(feas, ref), (name, role)
+        got, want = (r[f"controller.exact_{role}"][:, 0] for r in (fmu, native))
+        assert np.abs(got - want).max() <= 1e-9 * max(1.0, np.abs(want).max()), (name, role)
+    got = fmu["controller.exact_rr"][:, 0]
+    assert (got[active >= 1] > 0).any()
+    if rank >= 3:  # the Panda: four and more active constraints, the simplex's ticks
+        assert (active >= 4).any() and (active.max() <= 6)
+        assert (got[active >= 4] > 0).any()

@@ -97,6 +97,23 @@ def test_gains_clear_the_u_plus_bounds_with_margin(case):
         assert rep["transversality_failures"] == []
 
 
+def test_the_compiled_panda_reports_the_interpreted_exact_bound(case):
+    """summary.json's ``u_plus.<law>.exact`` of the compiled run (the fixture, mode auto)
+    equals the interpreted run's, to the tolerances of tests/summary_tolerance.py."""
+    from summary_tolerance import assert_same_summary
+
+    interpreted = run_panda(progress=False, mode="interpreted")
+    assert case.results.metadata["mode"] == "compiled"
+    assert interpreted.results.metadata["mode"] == "interpreted"
+    for law in ("pca", "rrs"):
+        e_c = case.summary["u_plus"][law]["exact"]
+        assert_same_summary(e_c, interpreted.summary["u_plus"][law]["exact"])
+        assert e_c["unavailable"] == [] and e_c["max_bound"] > 0
+        np.testing.assert_allclose(case.results[f"{law}.law.exact_bound"],
+                                   interpreted.results[f"{law}.law.exact_bound"],
+                                   rtol=1e-9, atol=1e-12)
+
+
 def test_figures_draw_the_panda_end_points(case):
     from diagrams.fig1.figures import _static, _twins, fig5, fig10
 

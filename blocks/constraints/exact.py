@@ -19,11 +19,14 @@ column is 0. An infeasible (X) means that no amplitude holds the constraints: ``
 `exact_expr` writes the closed form of (X) for h ≤ 3 once, as a CasADi expression: the
 minimum over the basic solutions of [C, −I] x = d (Cramer's rule on every choice of h of the
 2^h − 1 + h columns), which is the LP's optimum whenever the LP is feasible (the cost is
-bounded below by 0). The numeric path evaluates that same expression compiled per h
-(`exact_amplitude`); the compiled mode inlines it on a symbolic active set
-(`symbolic_exact`). For h ≥ 4 the numeric path solves (X) with HiGHS
-(`scipy.optimize.linprog`) and the compiled mode gives ``inf`` (the run then stops with a
-non-finite logged value naming the output): C(19, 4) = 3 876 bases is too large a closed form.
+bounded below by 0). For 4 ≤ h ≤ `LP_MAX_H` (6) the closed form would be too large
+(C(19, 4) = 3 876 bases for h = 4); (X) is then solved by the simplex method of
+`blocks.constraints.exact_lp`, also a CasADi Function. The numeric path evaluates either
+compiled per h (`exact_amplitude`); the compiled mode and the exported FMU inline them on a
+symbolic active set (`symbolic_exact`). Where the compiled form cannot answer — more than
+`LP_MAX_H` active constraints, or a simplex that did not finish its steps — it says so: the
+feasibility output is `UNAVAILABLE` (−1), never a number taken for the bound; the numeric
+path answers those with HiGHS (`scipy.optimize.linprog`).
 """
 
 from __future__ import annotations
@@ -36,21 +39,19 @@ import casadi as ca
 import numpy as np
 
 from blocks.compiled import CompiledFunction
+from blocks.constraints.exact_lp import LP_MAX_H, lp_function, lp_when, subsets, switched_expr
 
-__all__ = ["CLOSED_FORM_MAX_H", "exact_expr", "exact_amplitude", "exact_amplitude_highs",
-           "switched_columns", "symbolic_exact"]
+__all__ = ["CLOSED_FORM_MAX_H", "LP_MAX_H", "UNAVAILABLE", "exact_expr", "exact_amplitude",
+           "exact_amplitude_highs", "switched_columns", "symbolic_exact"]
 
 #: Largest number of active constraints whose LP (X) is solved in closed form.
 CLOSED_FORM_MAX_H = 3
+#: The compiled form's feasibility output where it cannot answer (`symbolic_exact`).
+UNAVAILABLE = -1.0
 #: A basis counts as singular when |det| <= DET_RTOL times the product of its column norms.
 DET_RTOL = 1e-12
 #: A basic solution counts as feasible when every entry is >= −FEAS_RTOL (1 + Σ|x|).
 FEAS_RTOL = 1e-10
-
-
-def _subsets(h: int) -> list[tuple[int, ...]]:
-    """The non-empty subsets of range(h), by size then lexicographically."""
-    return [s for r in range(1, h + 1) for s in itertools.combinations(range(h), r)]
 
 
 def _det(m: list[list[Any]]) -> Any:
@@ -88,14 +89,7 @@ def exact_expr(terms: Any, gram: Any, grad_tol: float, normalise: bool = True
     h = terms.numel()
     if not 1 <= h <= CLOSED_FORM_MAX_H:
         raise ValueError(f"exact_expr: closed form for 1 <= h <= {CLOSED_FORM_MAX_H}, got {h}")
-    cols: list[list[Any]] = []
-    for s in _subsets(h):
-        k2 = sum(gram[i, j] for i in s for j in s)
-        kn = ca.sqrt(ca.fmax(k2, 0.0))
-        live = kn > grad_tol
-        scale = ca.fmax(kn, grad_tol) if normalise else 1.0
-        cols.append([ca.if_else(live, sum(gram[r, j] for j in s) / scale, 0.0)
-                     for r in range(h)])
+    cols: list[list[Any]] = switched_expr(gram, grad_tol, normalise)
     n_nu = len(cols)
     cols += [[-1.0 if r == j else 0.0 for r in range(h)] for j in range(h)]  # slacks
     norms = [ca.sqrt(sum(c[r] * c[r] for r in range(h))) if j < n_nu else 1.0
@@ -127,24 +121,29 @@ _compiled: dict[tuple[int, float, bool], CompiledFunction] = {}
 
 
 def _function(h: int, grad_tol: float, normalise: bool) -> CompiledFunction:
+    """(X) for h active constraints, compiled: the closed form (h <= 3), else the simplex."""
     key = (h, grad_tol, normalise)
     f = _compiled.get(key)
     if f is None:
+        if h > CLOSED_FORM_MAX_H:
+            f = _compiled[key] = CompiledFunction(lp_function(h, grad_tol, normalise), jit=True)
+            return f
         t, g = ca.SX.sym("terms", h), ca.SX.sym("gram", h, h)
         amp, feas = exact_expr(t, g, grad_tol, normalise)
         f = _compiled[key] = CompiledFunction(
-            ca.Function(f"exact_lp_h{h}{'' if normalise else '_u_plus'}", [t, g], [amp, feas],
-                        ["terms", "gram"], ["amplitude", "feasible"]))
+            ca.Function(f"exact_lp_h{h}{'' if normalise else '_u_plus'}", [t, g],
+                        [amp, feas, ca.DM(1.0)], ["terms", "gram"],
+                        ["amplitude", "feasible", "solved"]))
     return f
 
 
 def switched_columns(gram: np.ndarray, grad_tol: float, normalise: bool = True) -> np.ndarray:
-    """The columns c_S of (X), one per non-empty subset S (`_subsets` order), as (h, 2^h − 1);
+    """The columns c_S of (X), one per non-empty subset S (`subsets` order), as (h, 2^h − 1);
     not divided by ‖k_S‖ with ``normalise=False`` (`exact_expr`)."""
     gram = np.asarray(gram, dtype=float)
     h = gram.shape[0]
     out = np.zeros((h, 2**h - 1))
-    for j, s in enumerate(_subsets(h)):
+    for j, s in enumerate(subsets(h)):
         idx = list(s)
         kn = math.sqrt(max(float(gram[np.ix_(idx, idx)].sum()), 0.0))
         if kn > grad_tol:
@@ -174,38 +173,48 @@ def exact_amplitude(terms: np.ndarray, gram: np.ndarray, grad_tol: float,
     """A_exact of (X) for the active set with these ``terms`` and ``gram`` (inf: infeasible);
     the least u+ with ``normalise=False`` (`exact_expr`).
 
-    h <= `CLOSED_FORM_MAX_H`: the compiled closed form `exact_expr`; larger h: HiGHS.
+    h <= `CLOSED_FORM_MAX_H`: the compiled closed form `exact_expr`; up to `LP_MAX_H`: the
+    compiled simplex (`blocks.constraints.exact_lp`), HiGHS if it did not finish; larger h:
+    HiGHS.
     """
     h = len(terms)
     if h == 0:
         return 0.0
-    if h > CLOSED_FORM_MAX_H:
+    if h > LP_MAX_H:
         return exact_amplitude_highs(terms, gram, grad_tol, normalise)
     f = _function(h, grad_tol, normalise)
     f.args[0][...] = terms
     f.args[1][...] = np.asarray(gram).reshape(-1, order="F")
     f.trigger()
+    if f.res[2][0] < 0.5:  # the simplex did not finish its steps (never seen: exact_lp)
+        return exact_amplitude_highs(terms, gram, grad_tol, normalise)
     return float(f.res[0][0]) if f.res[1][0] > 0.5 else math.inf
 
 
 def symbolic_exact(terms: Any, gram: Any, active: Any, grad_tol: float) -> tuple[Any, Any]:
     """(A_exact, feasible) over a symbolic 0/1 active set of all N constraints (compiled mode).
 
-    The first h <= 3 active rows are picked by 0/1 weights and `exact_expr` is applied to
-    them; with none active the amplitude is 0; with h >= 4 it is inf (module docstring).
+    The first h <= `LP_MAX_H` active rows are picked by 0/1 weights; h <= 3 takes
+    `exact_expr`, 4 <= h <= `LP_MAX_H` the simplex (run only at a tick with that h,
+    `blocks.constraints.exact_lp.lp_when`). With none active the amplitude is 0. ``feasible``
+    is 1 or 0 (no amplitude holds), or `UNAVAILABLE` with more than `LP_MAX_H` active or a
+    simplex that did not finish (the amplitude is then 0 and means nothing).
     """
     N = active.numel()
     count = ca.cumsum(active)
     h = ca.sum1(active)
-    picks = [active * (count == r) for r in range(1, min(N, CLOSED_FORM_MAX_H) + 1)]
-    amp: Any = ca.inf
-    feas: Any = ca.DM(0.0)
-    for size in range(len(picks), 0, -1):
-        w = picks[:size]
-        t = ca.vertcat(*[ca.dot(wi, terms) for wi in w])
-        g = ca.vertcat(*[ca.horzcat(*[ca.mtimes(ca.mtimes(wi.T, gram), wj) for wj in w])
-                         for wi in w])
-        a_s, f_s = exact_expr(t, g, grad_tol)
+    W = ca.horzcat(*[active * (count == r) for r in range(1, min(N, LP_MAX_H) + 1)]).T
+    t_all, g_all = ca.mtimes(W, terms), ca.mtimes(ca.mtimes(W, gram), W.T)  # 0/1 picks: exact
+    amp: Any = ca.DM(0.0)
+    feas: Any = ca.DM(UNAVAILABLE)
+    for size in range(W.shape[0], 0, -1):
+        t, g = t_all[:size], g_all[:size, :size]
+        if size <= CLOSED_FORM_MAX_H:
+            a_s, f_s = exact_expr(t, g, grad_tol)
+        else:
+            a_s, f_s, done = lp_when(size, grad_tol).call([h == size, t, g], False, True)
+            f_s = ca.if_else(done > 0.5, f_s, UNAVAILABLE)
+            a_s = ca.if_else(done > 0.5, a_s, 0.0)
         amp = ca.if_else(h == size, a_s, amp)
         feas = ca.if_else(h == size, f_s, feas)
     return ca.if_else(h < 0.5, 0.0, amp), ca.if_else(h < 0.5, 1.0, feas)

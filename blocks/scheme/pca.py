@@ -62,7 +62,8 @@ class PCASwitchingLaw(BoundReporting, Block):
     gain = Output(1, feedthrough=True, doc="the amplitude ||u_SMp|| applied at this tick")
     exact_bound = Output(1, feedthrough=True, doc="least amplitude that holds the active "
                          "constraints (blocks.constraints.exact; 0: none active or none holds)")
-    exact_feasible = Output(1, feedthrough=True, doc="0 where no amplitude holds them")
+    exact_feasible = Output(1, feedthrough=True, doc="0 where no amplitude holds them; -1 "
+                            "where the compiled mode cannot tell (exact.UNAVAILABLE)")
     gain_name = "u_PC+"
     bound_check = PCBoundCheck
 
@@ -101,4 +102,4 @@ class PCASwitchingLaw(BoundReporting, Block):
         bound, trans = symbolic_paper(D, gram, active, self.cset.n, self._bound.grad_tol,
                                       self._bound.rtol)
         exact, feasible = symbolic_exact(D, gram, active, self._bound.grad_tol)
-        return k, phi, bound, trans, ca.if_else(feasible, exact, 0.0), feasible
+        return k, phi, bound, trans, ca.if_else(feasible > 0.5, exact, 0.0), feasible

@@ -164,7 +164,8 @@ class RRSSwitchingLaw(BoundReporting, Block):
     gain = Output(1, feedthrough=True, doc="the amplitude ||u_SMb|| applied at this tick")
     exact_bound = Output(1, feedthrough=True, doc="least amplitude that holds the active "
                          "constraints (blocks.constraints.exact; 0: none active or none holds)")
-    exact_feasible = Output(1, feedthrough=True, doc="0 where no amplitude holds them")
+    exact_feasible = Output(1, feedthrough=True, doc="0 where no amplitude holds them; -1 "
+                            "where the compiled mode cannot tell (exact.UNAVAILABLE)")
     gain_name = "u_RR+"
     bound_check = RRBoundCheck
 
@@ -237,7 +238,8 @@ class RRSSwitchingLaw(BoundReporting, Block):
         bound, trans = symbolic_paper(F, gram, active, self.n - self.m, self._bound.grad_tol,
                                       self._bound.rtol)
         exact, feasible = symbolic_exact(F, gram, active, self._bound.grad_tol)
-        return ca.mtimes(B.T, k), phi, bound, trans, ca.if_else(feasible, exact, 0.0), feasible
+        exact = ca.if_else(feasible > 0.5, exact, 0.0)
+        return ca.mtimes(B.T, k), phi, bound, trans, exact, feasible
 
 
 class RedundancyResolution(Block):

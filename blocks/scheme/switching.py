@@ -7,8 +7,10 @@ Bounds
 At every active tick a law evaluates both the bound of eqs (22)-(23) / (30)-(31) (output
 ``bound``, with ``transversal``) and the exact least amplitude of
 `blocks.constraints.exact` (``exact_bound``, with ``exact_feasible``: 0 where no amplitude
-holds the active constraints). ``check`` says which one the run's `BoundWarning` is about
-("exact" by default; the other is quoted in the same warning).
+holds the active constraints, −1 where the compiled form cannot tell, more than
+`LP_MAX_H` active: reported as unavailable, never as a bound). ``check`` says which one
+the run's `BoundWarning` is about ("exact" by default; the other is quoted in the same
+warning).
 
 Adaptive gains
 --------------
@@ -40,10 +42,14 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from ..constraints.exact_lp import LP_MAX_H
 from ..constraints.monitor import BoundMonitor, BoundWarning
 
 #: ||k|| at or below which the action is switched off (pseudo-code lines 5-6).
 K_TOL = 1e-6
+#: Why the compiled exact bound is missing at a tick (`blocks.constraints.exact.UNAVAILABLE`).
+_UNAVAILABLE = ("exact bound unavailable (compiled mode: more than "
+                f"{LP_MAX_H} active constraints, or its simplex did not finish)")
 #: The bounds a law evaluates: eqs (22)/(30), and the exact one.
 BOUNDS = ("paper", "exact")
 
@@ -256,19 +262,27 @@ class BoundReporting:
         gain = max(a.floor, target, filtered)
         return np.array([gain if a.ceiling is None else min(gain, a.ceiling)])
 
-    def _monitor(self, logs: dict[str, tuple[np.ndarray, np.ndarray]], exact: bool = False
-                 ) -> BoundMonitor:
+    def _monitor(self, logs: dict[str, tuple[np.ndarray, np.ndarray]], exact: bool = False,
+                 unavailable: bool = False) -> BoundMonitor:
+        """The monitor of eqs (22)/(30), of the exact bound, or (``unavailable``) of the ticks
+        where the compiled exact bound is `UNAVAILABLE` (recorded as undefined; left out of
+        the exact bound's own monitor)."""
         t, phi = logs["phi"]
         bound = logs["exact_bound" if exact else "bound"][1][:, 0]
-        trans = logs["exact_feasible" if exact else "transversal"][1][:, 0] > 0.5
+        flag = logs["exact_feasible" if exact else "transversal"][1][:, 0]
+        trans = flag > 0.5
+        keep = ~(flag < -0.5) if exact else np.ones(len(t), bool)
+        if unavailable:
+            keep, trans = ~keep, np.zeros(len(t), bool)
         gain = logs["gain"][1][:, 0] if "gain" in logs else np.full(len(t), self.amplitude)
         which = "exact bound" if exact else f"eq ({'22' if self.gain_name == 'u_PC+' else '30'})"
         mon = BoundMonitor(f"{self.name} ({self.gain_name} amplitude, {which})",
                            period=float(self.period), capacity=max(len(t), 1),
-                           failure="no amplitude holds the active constraints" if exact
+                           failure=_UNAVAILABLE if unavailable else
+                           "no amplitude holds the active constraints" if exact
                            else "transversality failed", strict=not exact)
         arr = np.array(self.cset.names, dtype=object)
-        for i in np.flatnonzero((phi >= 0).any(axis=1)):
+        for i in np.flatnonzero((phi >= 0).any(axis=1) & keep):
             mon.record(float(t[i]), float(bound[i]), float(gain[i]), tuple(arr[phi[i] >= 0]),
                        bool(trans[i]))
         return mon
@@ -302,6 +316,11 @@ class BoundReporting:
             return rep
         exact = self._monitor(logs, exact=True)
         rep["exact"] = exact.exact_summary()
+        gaps = self._monitor(logs, exact=True, unavailable=True)
+        rep["exact"]["unavailable"] = gaps.transversality_failures()
+        if rep["exact"]["unavailable"]:  # compiled mode only: the check falls back to eq 22/30
+            warnings.warn(f"{exact.name}: {gaps.problems()}; the check there is "
+                          f"{paper.name}'s alone", BoundWarning, stacklevel=2)
         first, second = (exact, paper) if self.check == "exact" else (paper, exact)
         problem = first.problems()
         if problem is not None:

@@ -33,7 +33,8 @@ FIG1_UNITS = {
     "q": "rad", "qd": "rad/s", "qd_cmd": "rad/s", "p_star": "m", "f_pc": "m", "u_pc": "m",
     "bound_pc": "m", "f_rr": "rad/s", "u_rr": "rad/s", "bound_rr": "rad/s", "b": "rad/s",
     "lam_dot": "rad/s", "f_w": "1", "f_j": "1", "u_w": "1", "u_j": "1", "status_pc": "1",
-    "status_rr": "1",
+    "status_rr": "1", "exact_pc": "m", "exact_rr": "rad/s", "exact_feasible_pc": "1",
+    "exact_feasible_rr": "1",
 }
 
 
@@ -65,10 +66,15 @@ def _constraint_unit(name: str) -> str:
 def controller_export(model: Fig1Model, q0: Any, qd0: Any) -> ControllerExport:
     """The `ControllerExport` of ``model.diagram`` (a controller of `build_fig1_controller`,
     changed in place): outputs ``bound_pc``, ``bound_rr`` made finite and ``status_pc``,
-    ``status_rr`` added (`add_bound_status`), inputs starting at q(0) = ``q0``, q̇(0) =
-    ``qd0``, the tunable parameters `CONTROLLER_TUNABLE`, the units `FIG1_UNITS` and those
-    of φ_RR (one per constraint of ``model.rrs_constraints``)."""
+    ``status_rr`` added (`add_bound_status`), the laws' exact bounds ``exact_pc``,
+    ``exact_rr`` and their ``exact_feasible_pc``, ``exact_feasible_rr`` (1 feasible, 0 no
+    amplitude holds, -1 unavailable: `blocks.constraints.exact.UNAVAILABLE`), inputs
+    starting at q(0) = ``q0``, q̇(0) = ``qd0``, the tunable parameters `CONTROLLER_TUNABLE`,
+    the units `FIG1_UNITS` and those of φ_RR (one per constraint of ``model.rrs_constraints``)."""
     status = add_bound_status(model.diagram, FIG1_LAWS)
+    for role, sub in FIG1_LAWS.items():  # the exact bound (blocks.constraints.exact)
+        model.diagram.expose_output(f"exact_{role}", f"{sub}.law.exact_bound")
+        model.diagram.expose_output(f"exact_feasible_{role}", f"{sub}.law.exact_feasible")
     ports = {p.name for p in model.diagram.outputs} | {p.name for p in model.diagram.inputs}
     units = {k: v for k, v in FIG1_UNITS.items() if k in ports}
     units["phi_rr"] = [_constraint_unit(n) for n in model.rrs_constraints.names]
