@@ -12,8 +12,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import pytest
-from PIL import Image
 from helpers.seeing import bad_results_files
+from PIL import Image
 
 from diagrams.cases.section7 import build_section7
 from diagrams.cli import main
