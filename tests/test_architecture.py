@@ -19,10 +19,10 @@ the modules of `ACYCLIC_PACKAGES`.
 from __future__ import annotations
 
 import ast
-import re
 from pathlib import Path
 
 import pytest
+from helpers.imports import imported_test_modules
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("blocks", "diagrams", "fmus")
@@ -269,28 +269,6 @@ def test_a_packages_modules_import_each_other_without_a_cycle(package):
 #: The rooms of docs/architecture.md, most specific first (a module is in the first that
 #: prefixes its name). ``blocks`` is the framework core (core, checks, cache, compiled,
 #: symbolic) and the package facade that re-exports the library.
-TEST_MODULE = re.compile(r"^(tests\.)?(faults\.)?(test_\w+|conftest)(\.|$)")
-CODE_IMPORT = re.compile(r"^\s*(?:from|import)\s+([\w.]+)", re.M)  # a child's code
-TEST_MODULE_STRING = re.compile(r"^tests\.(faults\.)?(test_\w+|conftest)(\.\w+)*(:\w+)?$")
-
-
-def imported_test_modules(path: Path) -> list[str]:
-    """The test modules and conftests ``path`` imports (``import``/``from``, relative, in a
-    child's code in a string) or names in a string alone (``--diagram tests.test_x:f``)."""
-    found = []
-    for node in ast.walk(ast.parse(path.read_text(), str(path))):
-        names = []
-        if isinstance(node, ast.Import):
-            names = [a.name for a in node.names]
-        elif isinstance(node, ast.ImportFrom):
-            names = [node.module or ""] + ([a.name for a in node.names] if node.level else [])
-        elif isinstance(node, ast.Constant) and isinstance(node.value, str):
-            names = [node.value] if TEST_MODULE_STRING.match(node.value) else \
-                CODE_IMPORT.findall(node.value)
-        found += [n for n in names if TEST_MODULE.match(n) or TEST_MODULE_STRING.match(n)]
-    return found
-
-
 def test_the_test_import_check_sees_a_test_module_imported(tmp_path):
     src = tmp_path / "test_m.py"
     code = ("from TEST_linear import _pd_loop\nimport CONFtest\nfrom . import TEST_x\n"

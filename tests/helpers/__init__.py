@@ -9,6 +9,7 @@ tests/ on ``sys.path``; a child process or a ``--diagram`` string reaches them a
 - `logs`: two runs' logs compared; `events`: the bouncing ball's impacts;
 - `casadi_functions`: a CasADi function big enough to be compiled;
 - `fmu_diagrams`: the diagrams the FMU-export tests export;
+- `imports`: which test modules a test file imports (the check of that rule);
 - `libcosim_loop`: libcosim running FMUs; `numpy_puma`: the PUMA-560's kinematics in NumPy;
 - `seeing`: the SHA-256 a drawing says it was drawn from; `summary_tolerance`: comparing two
   Section 7 summaries; `section7_summary_run`: a child process writing one.
