@@ -12,8 +12,11 @@ Two rules on the code itself: no module reads another module's private attribute
 where ``x`` is not ``self``/``cls`` and ``_name`` is not defined in the reading module), and
 the simulator's modules (``diagrams`` core, ``diagrams.compiled``, ``diagrams.export``) import
 each other without a cycle (``TYPE_CHECKING`` imports count: a helper that needs the
-simulator's type takes the `diagrams.plan.Plan` or `diagrams.context.Context` instead), nor do
-the modules of `ACYCLIC_PACKAGES`.
+simulator's type takes the `diagrams.plan.Plan` or `diagrams.context.Context` instead), and no
+module of the project takes part in an import cycle (``from <own package> import <submodule>``
+counts as importing the submodule only: Python imported the package before the module). And
+the tests share helpers through tests/helpers/ or fixtures: no test module imports another
+test module or a conftest.
 """
 
 from __future__ import annotations
@@ -49,9 +52,18 @@ def imports_of(path: Path) -> set[str]:
                 name = ".".join(base + ([node.module] if node.module else []))
             else:
                 name = node.module or ""
-            out.add(name)
-            out.update(f"{name}.{a.name}" for a in node.names)
+            subs = [f"{name}.{a.name}" for a in node.names]
+            # ``from <own package> import <submodule>`` does not read the package's __init__
+            # (Python imported it before this module): only the submodules count
+            if not (_within(mod, name) and all(_is_project_module(s) for s in subs)):
+                out.add(name)
+            out.update(subs)
     return {n for n in out if n.split(".")[0] in PACKAGES}
+
+
+def _is_project_module(name: str) -> bool:
+    path = ROOT.joinpath(*name.split("."))
+    return path.with_suffix(".py").is_file() or (path / "__init__.py").is_file()
 
 
 def project_modules() -> dict[str, set[str]]:
@@ -254,15 +266,18 @@ def test_the_simulators_modules_import_each_other_without_a_cycle():
     assert import_cycles(mods) == []
 
 
-#: Packages whose modules import each other without a cycle (besides the simulator's).
-ACYCLIC_PACKAGES = ("blocks.robot", "fmus")
-
-
-@pytest.mark.parametrize("package", ACYCLIC_PACKAGES)
-def test_a_packages_modules_import_each_other_without_a_cycle(package):
-    mods = {m: imps for m, imps in project_modules().items() if _within(m, package)}
-    assert len(mods) > 3
+def test_no_import_cycle_anywhere_in_the_project():
+    """Not among the simulator's modules, nor in ``blocks.robot``, ``fmus``, ``diagrams.fig1``
+    or anywhere else (package ``__init__`` modules included)."""
+    mods = project_modules()
+    assert {"blocks.robot.chain", "fmus.block", "diagrams.fig1.case"} <= set(mods)
     assert import_cycles(mods) == []
+
+
+def test_importing_a_submodule_of_ones_own_package_is_not_importing_the_package():
+    mods = project_modules()
+    assert "blocks.named" in mods["blocks.core"] and "blocks" not in mods["blocks.core"]
+    assert "diagrams.cli" in mods["diagrams.cli.__main__"]  # its main: a name, not a module
 
 
 # ----------------------------------------------------------------------------- the picture

@@ -3,7 +3,9 @@
 `CaseStudy` is the one analysis of a run (`diagrams.fig1.analysis.Fig1Analysis`) plus what
 only the spray task has (link end-points, tool angle, normalised joints, the `SprayLayout`
 the figures draw, read from the case's parameters) and the summary:
-the analysis' numbers and the claims of Section 7.4 (`diagrams.fig1.claims`). `run_case`
+the analysis' numbers and the claims of Section 7.4 (`diagrams.fig1.claims`); all of that is
+its base `diagrams.fig1.spray_run.SprayRun`, what the figures read, and `CaseStudy` adds
+writing them. `run_case`
 builds a case's diagram with its ``build`` function, runs it until λ reaches its end and
 returns the `CaseStudy`; `write_outputs` writes the figures (`diagrams.fig1.figures`),
 ``results.npz`` and ``summary.json``. Every case (the PUMA-560 of Section 7, the Panda) goes
@@ -19,18 +21,13 @@ import json
 import os
 import time
 from collections.abc import Callable
-from functools import cached_property
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from diagrams.results import jsonable
 
-from .analysis import Fig1Analysis
-from .claims import claims
 from .limits import signal_limits
-from .spray import SprayLayout, check_spray_task
+from .spray_run import SprayRun
 
 __all__ = ["CaseStudy", "run_case", "run_and_write", "write_and_report", "write_outputs"]
 
@@ -38,70 +35,9 @@ __all__ = ["CaseStudy", "run_case", "run_and_write", "write_and_report", "write_
 RUNS: dict[str, CaseStudy] = {}
 
 
-class CaseStudy(Fig1Analysis):
-    """A finished case-study run and everything derived from it (one `Fig1Analysis`).
-
-    Attributes (besides those of `Fig1Analysis`)
-    ---------------------------------------------
-    endpoints : ndarray (N, 3, P)
-        Link end-points p_1..p_P of eqs (36)-(37) on the base ticks (the PUMA's P = 6).
-    beta : ndarray (N,)
-        Tool angle of eq (39).
-    q_norm : ndarray (N, n)
-        Normalised joints of eq (38).
-    signals : dict[str, ndarray]
-        The derived signals by name (``p``, ``p_star``, ``e_norm``, ``endpoints``, ``beta``,
-        ``q_norm``, ``speed_ratio``, ``qd``, ``tau``, ``sigma_pca``, ``sigma_rrs``).
-    summary : dict
-        The JSON-able account of Section 7.4: the analysis' numbers and the claims.
-    layout : SprayLayout
-        The canvas, side planes, tool angle limit and joint ranges the figures draw.
-    """
-
-    @staticmethod
-    def check(model: Any) -> SprayLayout:
-        """Refuse, before the run, a model whose figures cannot be drawn: the task must be a
-        spray task and the parameters must have the `SprayLayout` fields (a `ParameterError`
-        naming what is missing)."""
-        check_spray_task(model.task)
-        return SprayLayout.of(model.params, model.task.n)
-
-    @cached_property
-    def layout(self) -> SprayLayout:
-        return self.check(self.model)
-
-    @cached_property
-    def _spray(self) -> tuple[np.ndarray, np.ndarray]:
-        task, n = self.model.task, len(self.t)
-        E, B = self.along(task.endpoints, task.beta)
-        P = task.endpoints.size2()
-        return E.reshape(3, n, P).transpose(1, 0, 2), np.array(B).ravel()
-
-    @cached_property
-    def endpoints(self) -> np.ndarray:
-        return self._spray[0]
-
-    @cached_property
-    def beta(self) -> np.ndarray:
-        return self._spray[1]
-
-    @cached_property
-    def q_norm(self) -> np.ndarray:
-        lay = self.layout
-        return (self.q - np.asarray(lay.q_mid)) / (np.asarray(lay.dq_max) / 2)
-
-    @cached_property
-    def signals(self) -> dict[str, np.ndarray]:
-        return {"p": self.p, "p_star": self.p_star, "e_norm": self.e_norm,
-                "endpoints": self.endpoints, "beta": self.beta, "q_norm": self.q_norm,
-                "speed_ratio": self.speed_ratio, "qd": self.qd, "tau": self.tau,
-                "sigma_pca": self.sigma_pc_p, "sigma_rrs": self.sigma_rr}
-
-    @cached_property
-    def summary(self) -> dict[str, Any]:
-        out = self.numbers()
-        out["claims"] = claims(self, out)
-        return out
+class CaseStudy(SprayRun):
+    """A finished case-study run and everything derived from it (a `SprayRun`, see there for
+    the attributes), which writes its figures (`diagrams.fig1.figures`)."""
 
     def write_figures(self, out: Path, **options: Any) -> dict[str, Path]:
         """Write this run's figures into ``out`` (the spray task's Figs 5-12,

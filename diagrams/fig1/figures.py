@@ -35,7 +35,7 @@ from .panels import (
 )
 
 if TYPE_CHECKING:
-    from .case import CaseStudy
+    from .spray_run import SprayRun
 
 __all__ = [
     "fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "fig11", "fig12",
@@ -51,7 +51,7 @@ _XYZ = ("x", "y", "z")
 ROBOT_NAMES = {"puma560": "PUMA-560", "panda": "Franka Panda"}
 
 
-def _robot_name(case: CaseStudy) -> str:
+def _robot_name(case: SprayRun) -> str:
     name = case.model.task.chain.name
     return ROBOT_NAMES.get(name, name)
 
@@ -77,7 +77,7 @@ def _static(ends: np.ndarray) -> list[int]:
 
 
 # ----------------------------------------------------------------------------- Fig. 5
-def fig5(case: CaseStudy) -> Figure:
+def fig5(case: SprayRun) -> Figure:
     """Fig. 5: 3D view of p_ref (eq 40) and p*_ref (eq 18) and the robot in q(0).
 
     The robot is drawn as the polyline through the link end-points p_1..p_P of eqs (36)-(37)
@@ -126,7 +126,7 @@ def fig5(case: CaseStudy) -> Figure:
 
 
 # ----------------------------------------------------------------------------- Fig. 6
-def fig6(case: CaseStudy) -> Figure:
+def fig6(case: SprayRun) -> Figure:
     """Fig. 6: joint torques τ1..τn of the inverse-dynamics joint controllers (Section 7.3 (i)):
     (a) the first ceil(n/2) joints, (b) the others (PUMA: τ1-τ3, τ4-τ6)."""
     t, tau = case.time("tau"), case.sig("tau")
@@ -147,7 +147,7 @@ def fig6(case: CaseStudy) -> Figure:
 
 
 # ----------------------------------------------------------------------------- Fig. 7
-def fig7(case: CaseStudy) -> Figure:
+def fig7(case: SprayRun) -> Figure:
     """Fig. 7: the PCA (eqs 17-21): (a) active constraints a-d (φ_PC,i >= 0), (b) max_i φ_PC,i,
     (c) the correction f_PC.
 
@@ -168,7 +168,7 @@ def fig7(case: CaseStudy) -> Figure:
 
 
 # ----------------------------------------------------------------------------- Fig. 8
-def fig8(case: CaseStudy) -> Figure:
+def fig8(case: SprayRun) -> Figure:
     """Fig. 8: front view (y-z) of p_ref, p*_ref and p with the canvas planes a-d (dashed)."""
     s, prm = case.signals, case.layout
     fig = Figure(figsize=(7.0, 5.4), layout="constrained")
@@ -201,7 +201,7 @@ def fig8(case: CaseStudy) -> Figure:
 
 
 # ----------------------------------------------------------------------------- Fig. 9
-def fig9(case: CaseStudy) -> Figure:
+def fig9(case: SprayRun) -> Figure:
     """Fig. 9: the RRS supervisor (eqs 25-29): (a) active constraints (φ_RR,i >= 0) among the 18
     of eqs (36)-(39), (b) max_i φ_RR,i, (c) the null-space action f_RR.
 
@@ -227,7 +227,7 @@ def fig9(case: CaseStudy) -> Figure:
 
 
 # ----------------------------------------------------------------------------- Fig. 10
-def fig10(case: CaseStudy) -> Figure:
+def fig10(case: SprayRun) -> Figure:
     """Fig. 10: fulfilment of the RRS constraints: (a) top view of the moving link end-points
     (PUMA: p2, p3, p4, p6) and p with the side planes e, f (eqs 36-37), (b) q_norm (eq 38),
     (c) σ_or = β − β_max (eq 39).
@@ -283,7 +283,7 @@ def fig10(case: CaseStudy) -> Figure:
 
 
 # ----------------------------------------------------------------------------- Fig. 11
-def fig11(case: CaseStudy) -> Figure:
+def fig11(case: SprayRun) -> Figure:
     """Fig. 11: the SAA (eqs 13-15, split per Section 7.1.1): (a) λ̇ = f_SA,W f_SA,J λ̇_d,
     (b) f_SA,W (workspace speed, eq 11), (c) f_SA,J (joint speeds, eq 12)."""
     t = case.time("lam_dot")
@@ -307,7 +307,7 @@ def fig11(case: CaseStudy) -> Figure:
 
 
 # ----------------------------------------------------------------------------- Fig. 12
-def fig12(case: CaseStudy) -> Figure:
+def fig12(case: SprayRun) -> Figure:
     """Fig. 12: the SAA constraints after the initial phase: (a) e_p = p*_ref − p, (b) ‖ṗ‖/ṗ_max
     (eq 11), (c) joint velocities q̇_1..q̇_5 with ±q̇_max (eq 12)."""
     s, t = case.signals, case.t
@@ -342,7 +342,7 @@ def fig12(case: CaseStudy) -> Figure:
 
 
 
-FIGURES: dict[str, Callable[[CaseStudy], Figure]] = {
+FIGURES: dict[str, Callable[[SprayRun], Figure]] = {
     "fig05": fig5, "fig06": fig6, "fig07": fig7, "fig08": fig8,
     "fig09": fig9, "fig10": fig10, "fig11": fig11, "fig12": fig12,
 }
@@ -357,7 +357,7 @@ def check_figure_options(fmt: str, dpi: float) -> None:
         raise ValueError(f"figure dpi {dpi!r}: must be a number in [10, 2400]")
 
 
-def write_all(case: CaseStudy, out_dir: str | Path, dpi: float = DPI,
+def write_all(case: SprayRun, out_dir: str | Path, dpi: float = DPI,
               fmt: str = "png", jobs: int | None = 1) -> dict[str, Path]:
     """Write ``fig05.<fmt>`` ... ``fig12.<fmt>`` into ``out_dir`` (created if needed), over
     ``jobs`` processes (`diagrams.forked.run_forked`; None: one per core).
@@ -386,7 +386,7 @@ def figure_paths(out: Path, fmt: str = "png") -> dict[str, Path]:
     return {key: out / f"{key}.{fmt}" for key in FIGURES}
 
 
-def figure_tasks(case: CaseStudy, paths: dict[str, Path], dpi: float = DPI,
+def figure_tasks(case: SprayRun, paths: dict[str, Path], dpi: float = DPI,
                  fmt: str = "png") -> list[Callable[[], None]]:
     """One task per figure: draw it and save it as ``paths[key]`` in ``fmt`` (for
     `run_forked`)."""

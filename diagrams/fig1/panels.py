@@ -15,7 +15,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 if TYPE_CHECKING:
-    from .case import CaseStudy
+    from .spray_run import SprayRun
 
 __all__ = ["STYLES", "active_rows", "columns", "largest_phi", "legend_outside",
            "limits_per_component", "panel", "shade_initial", "spike_inset", "stack"]
@@ -42,7 +42,7 @@ def legend_outside(ax: Axes, **kwargs: object) -> None:
               **kwargs)
 
 
-def shade_initial(ax: Axes, case: CaseStudy, label: bool = False) -> None:
+def shade_initial(ax: Axes, case: SprayRun, label: bool = False) -> None:
     """Grey band over the initial error correction (t < t_1mm, spray off)."""
     if case.t_1mm is not None:
         ax.axvspan(0.0, case.t_1mm, color="0.88", lw=0,
