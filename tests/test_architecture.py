@@ -128,17 +128,6 @@ def test_a_case_does_not_import_another_case():
 #: Underscore names that are public API: the named tuple's methods, CPython's frame access.
 PUBLIC_UNDERSCORE = {"_replace", "_asdict", "_fields", "_make", "_getframe"}
 
-#: (module, expression) private reads allowed, each with its reason.
-PRIVATE_READS_ALLOWED = {
-    # the switching laws call the constraint set's and the bound's compiled functions directly,
-    # to share one CasADi function between the numeric and the symbolic path (issue 20, "each
-    # equation once", rewrites these)
-    ("blocks.scheme.rrs", "self.cset._eval"), ("blocks.scheme.pca", "self.cset._eval"),
-    ("blocks.scheme.rrs", "self._bound._f"), ("blocks.scheme.pca", "self._bound._f"),
-    ("blocks.scheme.rrs", "self._nsb._step"),
-}
-
-
 def _defined_names(tree: ast.AST) -> set[str]:
     """Names a module defines: functions, classes, assigned names and attributes, and the
     strings it names (``__slots__``, ``getattr(self, "_x")``)."""
@@ -213,8 +202,7 @@ def test_no_module_reads_another_modules_private_attribute():
     for pkg in PACKAGES:
         for path in sorted((ROOT / pkg).rglob("*.py")):
             mod = module_name(path)
-            bad += [(mod, r) for r in private_reads(path)
-                    if (mod, r) not in PRIVATE_READS_ALLOWED]
+            bad += [(mod, r) for r in private_reads(path)]
     assert bad == []
 
 

@@ -109,3 +109,23 @@ def test_backend_is_checked():
         NullSpaceBasis(7, 4, backend="qr")
     assert NullSpaceBasis(7, 4).backend == "newton_schulz"
     assert NullSpaceBasis(5, 3).backend == "closed"
+
+
+@pytest.mark.parametrize("n, m", [(6, 4), (7, 4)])
+def test_the_symbolic_step_is_the_numeric_tick_for_every_backend(n, m):
+    """`NullSpaceBasis.symbolic_step` (the compiled mode's form) gives the basis the numeric
+    tick gives, also for ``backend="numpy"``, whose numeric tick has no CasADi function."""
+    import casadi as ca
+
+    rng = np.random.default_rng(11)
+    J0 = rng.standard_normal((m, n))
+    J1 = J0 + 1e-3 * rng.standard_normal((m, n))
+    prev = svd_null_basis(J0)
+    for backend in ("auto", "numpy"):
+        ns = NullSpaceBasis(n, m, backend=backend)
+        J, P = ca.SX.sym("J", m, n), ca.SX.sym("P", n, n - m)
+        f = ca.Function("f", [J, P], list(ns.symbolic_step(J, P))[:2])
+        pinv, B_sym = f(J1, prev)
+        jp, B = ns.basis(J1, prev)
+        np.testing.assert_allclose(np.array(B_sym), B[:, : n - m], atol=1e-12)
+        np.testing.assert_allclose(np.array(pinv), jp, atol=1e-12)

@@ -6,13 +6,14 @@
 into one CasADi call and select the active set themselves, for the per-tick check in the PCA
 and RRS switching laws (costs: docs/performance.md). Both end in the same
 `blocks.constraints.bounds._gains`, and the compiled mode reads the same CasADi function
-(``check._f``) symbolically.
+symbolically (`symbolic_terms`).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -220,6 +221,12 @@ class _SetCheck:
         g = self._f.res[1]
         N = self.cset.N
         self._gram = g.reshape((N, N)) if g.ndim == 1 else g  # N = 1: a 1-vector
+
+    def symbolic_terms(self, *args: Any) -> tuple[Any, ...]:
+        """The compiled function's CasADi expressions (the terms, the Gram matrix, φ) of
+        symbolic arguments, in the order of the check's ``__call__``: the switching laws'
+        symbolic forms call this, so both paths evaluate one function."""
+        return self._f(*args)
 
     def _select(self, active01: np.ndarray) -> tuple[np.ndarray, tuple[str, ...]] | None:
         """(indices, names) of the active constraints from the 0/1 output, cached per set."""

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -327,6 +328,11 @@ class ConstraintSet:
         return ConstraintValues((res[0], self._grad_view, res[2], act, res[4]))
 
     __call__ = evaluate
+
+    def symbolic_evaluate(self, x: Any, xdot: Any) -> tuple[Any, ...]:
+        """`evaluate`'s CasADi expressions of symbolic ``x``, ``xdot`` (σ, ∇σ, φ, active, k),
+        from the same compiled function: the switching laws' symbolic forms call this."""
+        return self._eval(x, xdot)
 
     def sigma(self, x: np.ndarray | Sequence[float]) -> np.ndarray:
         """σ_i(x) for all constraints (a buffer, overwritten by the next call)."""

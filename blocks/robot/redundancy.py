@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Sequence
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -180,6 +181,15 @@ class NullSpaceBasis:
             self._J_arg = self._step.args[0].reshape((m, n), order="F")
             self._B_arg = self._step.args[1].reshape((n, self.k), order="F")
         self._eye = np.eye(n)
+
+    def symbolic_step(self, J: Any, previous: Any) -> tuple[Any, Any, Any]:
+        """The tick's CasADi expressions (J†, B, diagnostics) of a symbolic J (m x n) and
+        previous basis (n x (n − m)), from the same function as the numeric tick (the
+        ``backend="numpy"`` basis has none: then the closed form or Newton-Schulz)."""
+        if self._step is not None:
+            return self._step(J, previous)
+        return _build_step(self.m, self.n, "closed" if self.k <= 2 else "newton_schulz")(
+            J, previous)
 
     def reset(self) -> None:
         """Forget the previous basis: the next call returns the SVD basis."""

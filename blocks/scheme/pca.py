@@ -95,10 +95,10 @@ class PCASwitchingLaw(BoundReporting, Block):
 
     def _symbolic_terms(self, u: list[Any]) -> tuple[Any, ...]:
         """(k, φ, amplitude bound, transversal, exact bound, feasible) in CasADi."""
-        _, _, phi, _, k = self.cset._eval(u[0], u[1])  # the same CasADi function
+        _, _, phi, _, k = self.cset.symbolic_evaluate(u[0], u[1])  # the numeric path's function
         if not self.check_bound:
             return k, phi, 0.0, 1.0, 0.0, 1.0
-        D, gram, active = self._bound._f(u[0], u[1], u[2], u[3], u[4])
+        D, gram, active = self._bound.symbolic_terms(u[0], u[1], u[2], u[3], u[4])
         bound, trans = symbolic_paper(D, gram, active, self.cset.n, self._bound.grad_tol,
                                       self._bound.rtol)
         exact, feasible = symbolic_exact(D, gram, active, self._bound.grad_tol)

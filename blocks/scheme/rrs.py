@@ -109,7 +109,7 @@ class NullSpace(Block):
     def _symbolic_step(self, x: Any, q: Any) -> tuple[Any, Any]:
         k = self.n - self.m
         J = ca.reshape(ca.reshape(self.jacobian(q), -1, 1), self.m, self.n)
-        pinv, Bk, _ = self._nsb._step(J, ca.reshape(x, k, self.n).T)
+        pinv, Bk, _ = self._nsb.symbolic_step(J, ca.reshape(x, k, self.n).T)
         return pinv, Bk
 
     def symbolic_output(self, t: Any, x: Any, u: list[Any]) -> tuple[Any, Any]:
@@ -227,11 +227,12 @@ class RRSSwitchingLaw(BoundReporting, Block):
     def _symbolic_terms(self, u: list[Any]) -> tuple[Any, ...]:
         """(B^T k, φ, amplitude bound, transversal, exact bound, feasible) in CasADi."""
         B = u[2]  # a matrix port arrives as the matrix
-        _, _, phi, _, k = self.cset._eval(u[0], u[1])  # the same CasADi function
+        _, _, phi, _, k = self.cset.symbolic_evaluate(u[0], u[1])  # the numeric path's function
         if not self.check_bound:
             return ca.mtimes(B.T, k), phi, 0.0, 1.0, 0.0, 1.0
         jpinv = u[3]
-        F, gram, active = self._bound._f(u[0], u[1], B, ca.mtimes(jpinv, u[4]), u[5])
+        F, gram, active = self._bound.symbolic_terms(u[0], u[1], B, ca.mtimes(jpinv, u[4]),
+                                                     u[5])
         # rank B <= n - m (its columns beyond the degrees of redundancy are zero): with more
         # active constraints the projected Gram matrix is singular, and the numeric
         # eigenvalue test (eig_min <= rtol eig_max, rtol >> roundoff) always fails there
