@@ -12,11 +12,9 @@ Two rules on the code itself: no module reads another module's private attribute
 where ``x`` is not ``self``/``cls`` and ``_name`` is not defined in the reading module), and
 the simulator's modules (``diagrams`` core, ``diagrams.compiled``, ``diagrams.export``) import
 each other without a cycle (``TYPE_CHECKING`` imports count: a helper that needs the
-simulator's type takes the `diagrams.plan.Plan` or `diagrams.context.Context` instead), and no
-module of the project takes part in an import cycle (``from <own package> import <submodule>``
-counts as importing the submodule only: Python imported the package before the module). And
-the tests share helpers through tests/helpers/ or fixtures: no test module imports another
-test module or a conftest.
+simulator's type takes the `diagrams.plan.Plan` or `diagrams.context.Context` instead), nor
+does any module of the project (``from <own package> import <submodule>`` imports only the
+submodule: Python imported the package before the module).
 """
 
 from __future__ import annotations
@@ -247,18 +245,12 @@ def test_the_cycle_finder_finds_a_cycle():
     assert import_cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
 
 
-def test_the_simulators_modules_import_each_other_without_a_cycle():
-    mods = {m: imps for m, imps in project_modules().items()
-            if room_of(m) in SIMULATOR_ROOMS and m != "diagrams"}
-    assert "diagrams.plan" in mods and "diagrams.context" in mods
-    assert import_cycles(mods) == []
-
-
 def test_no_import_cycle_anywhere_in_the_project():
-    """Not among the simulator's modules, nor in ``blocks.robot``, ``fmus``, ``diagrams.fig1``
-    or anywhere else (package ``__init__`` modules included)."""
+    """Not among the simulator's modules (`SIMULATOR_ROOMS`), nor in ``blocks.robot``,
+    ``fmus``, ``diagrams.fig1`` or anywhere else (package ``__init__`` modules included)."""
     mods = project_modules()
-    assert {"blocks.robot.chain", "fmus.block", "diagrams.fig1.case"} <= set(mods)
+    assert {"diagrams.plan", "diagrams.context", "blocks.robot.chain", "fmus.block",
+            "diagrams.fig1.case"} <= set(mods)
     assert import_cycles(mods) == []
 
 
