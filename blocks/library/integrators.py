@@ -62,6 +62,8 @@ class DiscreteDerivative(Block):
         self.n = check_size("DiscreteDerivative", "n", n)
         self.x0 = None if x0 is None else check_broadcast("DiscreteDerivative", "x0", x0, self.n)
         self._T = float(self.period)
+        self._started = np.ones(1)  # the "started" flag of every state after the first
+        self._started.setflags(write=False)
 
     #: The state: 1.0 once u_{k-1} is known (0.0 at the first tick when x0 is None), u_{k-1}.
     X = State("started", "prev")
@@ -76,7 +78,7 @@ class DiscreteDerivative(Block):
         return (u.u - x.prev) / self._T * x.started
 
     def update(self, t: float, x: Any, u: Any, xp: Namespace = NUMPY) -> Any:
-        return self.X(xp.const(np.ones(1)), u.u)
+        return self.X(xp.const(self._started), u.u)
 
     symbolic_output = symbolic(output)
     symbolic_update = symbolic(update)
