@@ -265,6 +265,15 @@ def _ident(name: str) -> str:
     return re.sub(r"\W", "_", name)
 
 
+def _shared_inputs(outs: list[Entry], upds: list[Entry]) -> set[int]:
+    """The blocks whose update can take the very tuple of inputs their output got: none of
+    their input slots is written by an output computed after theirs in this pattern."""
+    pos = {e.bi: j for j, e in enumerate(outs)}
+    written_at = {e.o0 + k: j for j, e in enumerate(outs) for k in range(e.no)}
+    return {e.bi for e in upds if e.bi in pos and e.idx
+            and all(written_at.get(i, -1) < pos[e.bi] for i in e.idx)}
+
+
 def compile_tick(pattern: Pattern, refs: dict[int, list[Any]], freeze: frozenset[int],
                  label: str) -> Tick:
     """Compile a schedule pattern into one straight-line Python function.
@@ -281,11 +290,14 @@ def compile_tick(pattern: Pattern, refs: dict[int, list[Any]], freeze: frozenset
     env: dict[str, Any] = {"setflags": np.ndarray.setflags, "new": tuple.__new__}
     src = ["def tick(t, vals, states, counts):"]
     lines: list[tuple[Entry, str] | None] = [None]
+    shared = _shared_inputs(outs, upds)
     for j, e in enumerate(list(outs) + list(upds)):
         ins = f"in_{_ident(e.name)}"  # the block's named tuple of inputs (blocks.named)
         env[ins] = e.named() if not e.idx else e.named
         if e.idx:
             ins = f"new({ins}, ({', '.join(f'vals[{i}]' for i in e.idx)},))"
+        if e.bi in shared:  # built once for output and update: the very same values
+            ins = f"(u_{_ident(e.name)} := {ins})" if j < len(outs) else f"u_{_ident(e.name)}"
         fn = f"{'out' if j < len(outs) else 'upd'}_{_ident(e.name)}"
         if j >= len(outs):
             env[fn] = e.upd
