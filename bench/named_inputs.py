@@ -65,6 +65,73 @@ def firings_per_run(sim: Simulator, ticks: int) -> int:
     return calls
 
 
+def tick_only(rounds: int = 5) -> dict[str, float]:
+    """µs per call of the Section 7 run's longest tick pattern with every block stubbed (each
+    returns what it returned the first time): as compiled, against the same source with
+    plain tuples (``(vals[i], ...)``): the named tuples' cost in the tick itself."""
+    ticks: list[Tick] = []
+
+    def grab(*args: Any) -> Tick:
+        ticks.append(_SHIPPED(*args))
+        return ticks[-1]
+
+    model = build_section7()
+    sim = Simulator(model.diagram, progress=False)
+    simulator_module.compile_tick = grab
+    try:
+        sim.run(0.01)
+    finally:
+        simulator_module.compile_tick = _SHIPPED
+    tick = max(ticks, key=lambda tk: len(tk.lines))
+    src = "".join(linecache.getlines(tick.code.co_filename))
+    env = dict(tick.fn.__globals__)
+    for key, fn in list(env.items()):
+        if key.startswith(("out_", "upd_")):
+            env[key] = _stub(fn)
+        elif key.startswith("log_"):
+            env[key] = _Sink()
+    fns = {}
+    for name, text in (("named", src), ("plain", _NAMED.sub(r"(\2,)", src))):
+        scope = dict(env)
+        exec(compile(text, f"<{name}>", "exec"), scope)
+        fns[name] = scope["tick"]
+    vals, states = list(sim.context.vals), list(sim.context.states)
+    counts = [0] * len(states)
+    for fn in fns.values():
+        fn(0.0, vals, states, counts)
+    best = dict.fromkeys(fns, float("inf"))
+    for _ in range(rounds):
+        for name, fn in fns.items():
+            t0 = time.process_time()
+            for _ in range(2000):
+                fn(0.0, vals, states, counts)
+            best[name] = min(best[name], (time.process_time() - t0) / 2000 * 1e6)
+    calls = len([ln for ln in tick.lines if ln is not None and ln[1] == "update"]) + len(
+        {ln[0].bi for ln in tick.lines if ln is not None and ln[1] == "output"})
+    return {"tick_named_us": best["named"], "tick_plain_us": best["plain"],
+            "tick_calls": calls,
+            "tick_named_cost_per_call_us": (best["named"] - best["plain"]) / calls}
+
+
+def _stub(fn: Any) -> Any:
+    """``fn`` answering every call with its first answer (the tick's own cost remains)."""
+    first: list[Any] = []
+
+    def stub(t: float, x: Any, u: Any) -> Any:
+        if not first:
+            first.append(fn(t, x, u))
+        return first[0]
+
+    return stub
+
+
+class _Sink:
+    """A log that takes any index."""
+
+    def __setitem__(self, key: int, value: Any) -> None:
+        pass
+
+
 def measure(runs: int) -> dict[str, Any]:
     warnings.simplefilter("ignore")  # the run's BoundWarning is a result, not a bench concern
     load0 = os.getloadavg()
@@ -105,6 +172,7 @@ def main() -> None:
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     out = measure(args.runs)
+    out.update(tick_only())
     if args.json:
         print(json.dumps(out))
         return
