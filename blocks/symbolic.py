@@ -25,7 +25,8 @@ from .core import Block, NotTraceableError, ParameterError
 from .named import shaped_port
 
 __all__ = ["column", "traced", "check_traceable", "SYMBOLIC_TYPES", "tunable_shape",
-           "tunable_value", "tunable_symbols", "has_stream", "parameter_tuple", "takes_parameters"]
+           "tunable_value", "tunable_symbols", "has_stream", "parameter_tuple", "takes_parameters",
+           "only_where"]
 
 #: CasADi symbolic types a symbolic method may receive.
 SYMBOLIC_TYPES = (ca.SX, ca.MX)
@@ -59,6 +60,25 @@ def column(value: Any, n: int, what: str) -> Any:
     return value
 
 
+def only_where(cond: Any, fn: ca.Function, args: Sequence[Any], idle: Sequence[float]
+               ) -> list[Any]:
+    """``fn(*args)`` where ``cond`` (a symbolic 0/1 scalar) holds, else the constants ``idle``.
+
+    With MX arguments the branch not taken is not evaluated: the compiled code calls ``fn``
+    only when ``cond`` holds (a CasADi ``Function.conditional``, one C ``if``), so a block
+    traced with MX symbols (``symbolic_branches = True``, `check_traceable`) can skip costly
+    work at the ticks that do not need it (the u+ bounds of a switching law when no constraint
+    is active). With SX arguments both branches are evaluated and selected by ``if_else``.
+    ``fn``'s outputs are scalars, one per ``idle`` value.
+    """
+    if isinstance(cond, ca.MX):
+        sym = [ca.SX.sym(f"i{i}", a.sparsity()) for i, a in enumerate(args)]
+        rest = ca.Function(f"{fn.name()}_idle", sym, [ca.DM(float(v)) for v in idle])
+        return ca.Function.conditional(f"{fn.name()}_where", [rest], fn).call([cond, *args])
+    return [ca.if_else(cond, y, float(v)) for y, v in zip(fn.call(list(args)), idle,
+                                                           strict=True)]
+
+
 def traced(block: Block, what: str, fn: Callable[..., Any], *args: Any) -> Any:
     """Call a user's callable ``fn(*args)`` with CasADi symbols, naming ``block`` on failure.
 
@@ -87,7 +107,10 @@ def traced(block: Block, what: str, fn: Callable[..., Any], *args: Any) -> Any:
 
 def _refuse_nan_constants(block: Block, what: str, fn: ca.Function) -> None:
     """A NaN constant in a traced graph means a symbol went through ``float()`` (``math.sin``
-    returns NaN for a CasADi symbol): refuse it rather than compile a NaN."""
+    returns NaN for a CasADi symbol): refuse it rather than compile a NaN. An MX function
+    (`symbolic_branches`) is checked through its expansion, its called functions with it."""
+    if not fn.is_a("SXFunction"):
+        fn = fn.expand()
     for i in range(fn.n_instructions()):
         if fn.instruction_id(i) == ca.OP_CONST and np.isnan(fn.instruction_constant(i)):
             raise NotTraceableError(
@@ -212,9 +235,10 @@ def check_traceable(block: Block, u0: list[np.ndarray] | None = None,
         )
     x0 = block.symbolic_state() if u0 is None else block.symbolic_state_at(u0)
     sizes = [int(np.prod(tunable_shape(block, a))) for a in tunable]
-    extra = [("tunable", ca.SX.sym("p", sum(sizes)))] if tunable else []
+    S = _symbol_type(block)
+    extra = [("tunable", S.sym("p", sum(sizes)))] if tunable else []
     if stream:
-        extra.append(("stream", ca.SX.sym("w", stream)))
+        extra.append(("stream", S.sym("w", stream)))
         block.stream_value = extra[-1][1]
     explicit = takes_parameters(block)
     try:
@@ -262,16 +286,24 @@ def parameter_type(cls: type) -> type:
     return own
 
 
+def _symbol_type(block: Block) -> type:
+    """MX for a block that declares ``symbolic_branches = True``, else SX."""
+    return ca.MX if getattr(block, "symbolic_branches", False) else ca.SX
+
+
 def _symbolic_functions(block: Block, x0: np.ndarray | None, extra: list[tuple[str, Any]],
                         traced_attrs: Sequence[str] | None) -> dict[str, ca.Function]:
     """`check_traceable`'s Functions, the ``extra`` (name, symbol) pairs last inputs; with
-    ``traced_attrs`` (not None) the methods get the parameters as ``p`` (`parameter_tuple`)."""
-    t = ca.SX.sym("t")
-    x = None if x0 is None else ca.SX.sym("x", x0.size)
+    ``traced_attrs`` (not None) the methods get the parameters as ``p`` (`parameter_tuple`);
+    MX symbols for a block with ``symbolic_branches`` (its branches may skip work,
+    `only_where`)."""
+    S = _symbol_type(block)
+    t = S.sym("t")
+    x = None if x0 is None else S.sym("x", x0.size)
     shapes = [block.port_shape(p) for p in block.inputs]
-    us = [ca.SX.sym(f"u_{p.name}", int(np.prod(s))) for p, s in zip(block.inputs, shapes,
-                                                                      strict=True)]
-    args = [t, ca.SX(0, 1) if x is None else x, *us] + [sym for _, sym in extra]
+    us = [S.sym(f"u_{p.name}", int(np.prod(s))) for p, s in zip(block.inputs, shapes,
+                                                                  strict=True)]
+    args = [t, S(0, 1) if x is None else x, *us] + [sym for _, sym in extra]
     names = ["t", "state", *[f"in_{p.name}" for p in block.inputs]] + [n for n, _ in extra]
     u = named.input_type(block)(*(named.shaped_port(v, s) for v, s in zip(us, shapes,
                                                                         strict=True)))

@@ -95,11 +95,16 @@ class PCASwitchingLaw(BoundReporting, Block):
 
     def _symbolic_terms(self, u: list[Any]) -> tuple[Any, ...]:
         """(k, φ, amplitude bound, transversal, exact bound, feasible) in CasADi."""
-        _, _, phi, _, k = self.cset.symbolic_evaluate(u[0], u[1])  # the numeric path's function
+        _, _, phi, active, k = self.cset.symbolic_evaluate(u[0], u[1])  # the numeric path's
         if not self.check_bound:
             return k, phi, 0.0, 1.0, 0.0, 1.0
+        return (k, phi, *self._symbolic_bounds(active, u[:5], self._symbolic_bound_terms))
+
+    def _symbolic_bound_terms(self, *u: Any) -> tuple[Any, ...]:
+        """(amplitude bound, transversal, exact bound, feasible) of eqs (22)-(23) and the
+        exact bound, from the law's first five inputs."""
         D, gram, active = self._bound.symbolic_terms(u[0], u[1], u[2], u[3], u[4])
         bound, trans = symbolic_paper(D, gram, active, self.cset.n, self._bound.grad_tol,
                                       self._bound.rtol)
         exact, feasible = symbolic_exact(D, gram, active, self._bound.grad_tol)
-        return k, phi, bound, trans, ca.if_else(feasible > 0.5, exact, 0.0), feasible
+        return bound, trans, ca.if_else(feasible > 0.5, exact, 0.0), feasible

@@ -227,20 +227,24 @@ class RRSSwitchingLaw(BoundReporting, Block):
     def _symbolic_terms(self, u: list[Any]) -> tuple[Any, ...]:
         """(B^T k, φ, amplitude bound, transversal, exact bound, feasible) in CasADi."""
         B = u[2]  # a matrix port arrives as the matrix
-        _, _, phi, _, k = self.cset.symbolic_evaluate(u[0], u[1])  # the numeric path's function
+        _, _, phi, active, k = self.cset.symbolic_evaluate(u[0], u[1])  # the numeric path's
         if not self.check_bound:
             return ca.mtimes(B.T, k), phi, 0.0, 1.0, 0.0, 1.0
-        jpinv = u[3]
-        F, gram, active = self._bound.symbolic_terms(u[0], u[1], B, ca.mtimes(jpinv, u[4]),
-                                                     u[5])
+        return (ca.mtimes(B.T, k), phi,
+                *self._symbolic_bounds(active, u[:6], self._symbolic_bound_terms))
+
+    def _symbolic_bound_terms(self, *u: Any) -> tuple[Any, ...]:
+        """(amplitude bound, transversal, exact bound, feasible) of eqs (30)-(31) and the
+        exact bound, from the law's first six inputs."""
+        B, jpinv = u[2], u[3]  # matrix ports arrive as matrices
+        F, gram, active = self._bound.symbolic_terms(u[0], u[1], B, ca.mtimes(jpinv, u[4]), u[5])
         # rank B <= n - m (its columns beyond the degrees of redundancy are zero): with more
         # active constraints the projected Gram matrix is singular, and the numeric
         # eigenvalue test (eig_min <= rtol eig_max, rtol >> roundoff) always fails there
         bound, trans = symbolic_paper(F, gram, active, self.n - self.m, self._bound.grad_tol,
                                       self._bound.rtol)
         exact, feasible = symbolic_exact(F, gram, active, self._bound.grad_tol)
-        exact = ca.if_else(feasible > 0.5, exact, 0.0)
-        return ca.mtimes(B.T, k), phi, bound, trans, exact, feasible
+        return bound, trans, ca.if_else(feasible > 0.5, exact, 0.0), feasible
 
 
 class RedundancyResolution(Block):

@@ -44,6 +44,7 @@ import numpy as np
 
 from ..constraints.exact_lp import LP_MAX_H
 from ..constraints.monitor import BoundMonitor, BoundWarning
+from ..symbolic import only_where
 
 #: ||k|| at or below which the action is switched off (pseudo-code lines 5-6).
 K_TOL = 1e-6
@@ -131,6 +132,10 @@ class BoundReporting:
     #: The fixed amplitude may change between runs (`set_amplitude`) without a rebuild: the
     #: compiled mode traces it as a parameter when asked (`blocks.core.Block.tunable`).
     tunable = ("amplitude",)
+    #: Traced with MX symbols (`blocks.symbolic.check_traceable`): the compiled code evaluates
+    #: the u+ bounds only at ticks where a constraint is active (`_symbolic_bounds`), as the
+    #: numeric law does.
+    symbolic_branches = True
 
     def _init_law(self, constraints: Any, amplitude: float, alpha: float,
                   check_bound: bool, adaptive: AdaptiveGain | None = None,
@@ -212,6 +217,14 @@ class BoundReporting:
     # feasible) in `_symbolic_terms`; the applied gain and the action are composed here
     def _symbolic_terms(self, u: list[Any]) -> tuple[Any, ...]:
         raise NotImplementedError
+
+    def _symbolic_bounds(self, active: Any, u: list[Any], bounds: Any) -> list[Any]:
+        """[amplitude bound, transversal, exact bound, feasible]: ``bounds(*u)`` (SX in, four
+        scalars out) where a constraint is active, else (0, 1, 0, 1) without evaluating it
+        (`blocks.symbolic.only_where`), as the numeric law returns when none is."""
+        sym = [ca.SX.sym(f"u{i}", v.sparsity()) for i, v in enumerate(u)]
+        fn = ca.Function(f"{self.gain_name[2:4].lower()}_bounds", sym, list(bounds(*sym)))
+        return only_where(ca.sum1(active) > 0.5, fn, u, (0.0, 1.0, 0.0, 1.0))
 
     def symbolic_output(self, t: Any, x: Any, u: list[Any]) -> tuple[Any, ...]:
         """The outputs of `output` as CasADi expressions."""
