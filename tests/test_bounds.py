@@ -294,6 +294,30 @@ def test_monitor_transversality_failures_named():
     assert mon_u.bound[0] == good.bound and mon_u.margin[0] == pytest.approx(0.07 - good.bound)
 
 
+def test_monitor_record_many_equals_record_one_by_one():
+    rng = np.random.default_rng(3)
+    n, names = 700, ["a", "b", "c", "d"]
+    t = np.arange(n) * 0.001
+    bound, gain = rng.uniform(0.0, 0.3, n), rng.uniform(0.1, 0.2, n)
+    active = rng.random((n, 4)) < 0.4
+    trans = rng.random(n) < 0.9
+    one, many = BoundMonitor("one", capacity=8), BoundMonitor("many", capacity=8)
+    one.record(-0.001, 0.1, 0.15, ("c",), True)  # a set known before the bulk call
+    many.record(-0.001, 0.1, 0.15, ("c",), True)
+    for i in range(n):
+        one.record(float(t[i]), float(bound[i]), float(gain[i]),
+                   tuple(x for x, a in zip(names, active[i], strict=True) if a), bool(trans[i]))
+    many.record_many(t, bound, gain, active, names, trans)
+    many.record_many(t[:0], bound[:0], gain[:0], active[:0], names, trans[:0])  # nothing
+    assert len(one) == len(many) == n + 1
+    for key, value in one.arrays().items():
+        np.testing.assert_array_equal(many.arrays()[key], value, err_msg=key)
+    assert [one.active_names(i) for i in range(n + 1)] == [
+        many.active_names(i) for i in range(n + 1)]
+    assert one._sets == many._sets  # the sets numbered in the same order
+    assert one.report(warn=False) | {"name": ""} == many.report(warn=False) | {"name": ""}
+
+
 def test_monitor_empty_and_bad_margin():
     mon = BoundMonitor()
     assert mon.intervals_below() == [] and mon.smallest_gain() == 0.0

@@ -119,6 +119,44 @@ class BoundMonitor:
         self._set[i] = idx
         self._n = i + 1
 
+    def record_many(self, t: np.ndarray, bound: np.ndarray, gain: np.ndarray,
+                    active: np.ndarray, names: Sequence[str], transversal: np.ndarray) -> None:
+        """Record many ticks at once, as `record` of each in turn would.
+
+        Parameters
+        ----------
+        t, bound, gain, transversal : ndarray (n,)
+            As `record`'s arguments, one per tick.
+        active : ndarray (n, N) of bool
+            The active constraints of each tick, columns in the order of ``names``.
+        names : sequence of str
+            The N constraint names.
+        """
+        n = len(t)
+        if n == 0:
+            return
+        while self._n + n > self._t.size:
+            self._grow()
+        keys, first, inverse = np.unique(np.packbits(active, axis=1), axis=0,
+                                         return_index=True, return_inverse=True)
+        arr = np.array(names, dtype=object)
+        index = np.empty(len(keys), dtype=np.int32)
+        for u in np.argsort(first, kind="stable"):  # new sets numbered as `record` would
+            key = tuple(arr[active[first[u]]])
+            idx = self._set_index.get(key)
+            if idx is None:
+                idx = self._set_index[key] = len(self._sets)
+                self._sets.append(key)
+            index[u] = idx
+        trans = np.asarray(transversal, dtype=bool)
+        i, j = self._n, self._n + n
+        self._t[i:j] = t
+        self._bound[i:j] = np.where(trans, bound, math.nan)
+        self._gain[i:j] = gain
+        self._transversal[i:j] = trans
+        self._set[i:j] = index[np.asarray(inverse).ravel()]
+        self._n = j
+
     def record_result(self, t: float, result: BoundResult, gain: float, *, amplitude: bool = True
                       ) -> None:
         """Record a `BoundResult`; ``gain`` is the amplitude A, or u+ with ``amplitude=False``."""

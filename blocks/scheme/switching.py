@@ -294,10 +294,9 @@ class BoundReporting:
                            failure=_UNAVAILABLE if unavailable else
                            "no amplitude holds the active constraints" if exact
                            else "transversality failed", strict=not exact)
-        arr = np.array(self.cset.names, dtype=object)
-        for i in np.flatnonzero((phi >= 0).any(axis=1) & keep):
-            mon.record(float(t[i]), float(bound[i]), float(gain[i]), tuple(arr[phi[i] >= 0]),
-                       bool(trans[i]))
+        rows = np.flatnonzero((phi >= 0).any(axis=1) & keep)
+        mon.record_many(t[rows], bound[rows], gain[rows], phi[rows] >= 0, self.cset.names,
+                        trans[rows])
         return mon
 
     def bound_monitor(self, results: Any, exact: bool = False) -> BoundMonitor:

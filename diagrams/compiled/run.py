@@ -211,6 +211,8 @@ class CompiledRun:
             c0, count = k0 // st, (last - k0) // st + 1
             block = fn.res[2 + i].T[:count].reshape((count,) + self.shapes[s])
             self.bufs[s][c0 - self.f0[s]:c0 - self.f0[s] + count] = block
+            if math.isfinite(np.add.reduce(block, axis=None)):  # a non-finite value makes
+                continue  # the sum non-finite: the tick-by-tick test only then
             ok = np.isfinite(block.reshape(count, -1)).all(axis=1)
             if not ok.all():
                 k_bad = (c0 + int(np.argmin(ok))) * st
