@@ -38,7 +38,7 @@ from .cache import CacheEntryWarning, discard, fetch, key_of, verify
 from .csplit import compile_parallel
 
 __all__ = ["CompiledFunction", "c_compiler", "cache_dir", "compile_jobs", "compiler_flags",
-           "is_cached", "jit_compile", "jit_key"]
+           "is_cached", "jit_compile", "jit_key", "serialized"]
 
 #: Functions with at least this many SX instructions are compiled to machine code.
 JIT_MIN_INSTRUCTIONS = 300
@@ -49,6 +49,7 @@ SPLIT_BYTES = 200_000
 _jit_memo: dict[str, ca.Function] = {}
 _jit_failed: dict[str, str] = {}  # key -> why this function's compilation failed
 _cc_versions: dict[str, str] = {}
+_serial_memo: dict[int, tuple[ca.Function, str]] = {}  # id -> (the function, held; its text)
 
 
 def compiler_flags() -> tuple[str, ...]:
@@ -127,10 +128,23 @@ def is_cached(fn: ca.Function) -> bool:
     return key in _jit_memo or verify(cache_dir() / f"smc_{key}.so") is None
 
 
+def serialized(fn: ca.Function) -> str:
+    """``fn.serialize()``, remembered for the last few functions: a fused diagram's chunk is
+    serialized for its memo, `is_cached` and `jit_compile` (0.2-0.6 s each on Section 7)."""
+    hit = _serial_memo.get(id(fn))
+    if hit is not None and hit[0] is fn:
+        return hit[1]
+    text = fn.serialize()
+    if len(_serial_memo) >= 8:
+        _serial_memo.clear()
+    _serial_memo[id(fn)] = (fn, text)  # holding fn keeps its id from being reused
+    return text
+
+
 def jit_key(fn: ca.Function, cc: str, cc_version: str) -> str:
     """Cache key of ``fn`` compiled by ``cc``: hashes the serialized function, the CasADi
     version, the compiler's path and version text, and the flags (`compiler_flags`)."""
-    return key_of(fn.serialize(), ca.__version__, cc, cc_version, " ".join(compiler_flags()))
+    return key_of(serialized(fn), ca.__version__, cc, cc_version, " ".join(compiler_flags()))
 
 
 def _build_shared_library(fn: ca.Function, name: str, cc: str, part: Path) -> None:

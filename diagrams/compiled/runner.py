@@ -23,7 +23,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from blocks.compiled import CompiledFunction, compile_jobs, is_cached
+from blocks.compiled import CompiledFunction, compile_jobs, is_cached, serialized
 from blocks.core import Block
 from blocks.symbolic import has_stream
 
@@ -163,7 +163,7 @@ class CompiledSimulator:
                 log.append(extra)
         hyper = hyperperiod_function(self.layout, log, stop_slot, stop_fn)
         chunk = _chunk_function(hyper, self.layout, self._n_hyper)
-        key = chunk.serialize()
+        key = serialized(chunk)
         if key not in self._chunks:
             t1 = _time.perf_counter()
             self.build_s["trace"] += t1 - t0
