@@ -9,6 +9,13 @@ over the files, made non-static with hidden visibility (resolved inside the shar
 never exported). `compile_parallel` compiles the parts at once and links them. The code of
 every function is unchanged, so the library computes the same numbers as the one-file build.
 
+Functions whose CasADi name ends in ``_rare`` (the branches of `blocks.symbolic.only_where`,
+taken at few ticks: a switching law's u+ bounds, tens of thousands of lines of straight-line
+code) go to a unit of their own, compiled with ``-O1`` after the caller's flags: it takes
+about half the time of ``-O2`` on that code (measured, docs/performance.md), and no
+optimisation level changes a result (no ``-ffast-math``; the round-off tests build at other
+levels). The other units keep the caller's flags.
+
 A file whose layout is not the one expected (anything but functions, comments and blank
 lines between the head and the API) is not split: `split_c` returns None and the caller
 compiles it whole.
@@ -21,23 +28,37 @@ import subprocess
 from collections.abc import Sequence
 from pathlib import Path
 
-__all__ = ["compile_parallel", "split_c"]
+__all__ = ["RARE_SUFFIX", "compile_parallel", "split_c", "units"]
+
+#: CasADi functions named ``*_rare`` are compiled in a unit of their own with `RARE_FLAGS`.
+RARE_SUFFIX = "_rare"
+RARE_FLAGS = ("-O1",)
 
 _FUNC = re.compile(r"^static int (casadi_f\d+)\((.*)\) \{$")
 _HELPER = re.compile(r"^(casadi_real|casadi_int|void|int) casadi_\w+\(")
 _HIDDEN = '__attribute__((visibility("hidden"))) int'
+_NAME = re.compile(r"^/\* (\w+):\(")
 
 
 def split_c(text: str, parts: int) -> list[str] | None:
     """``text`` (one CasADi-generated C file) as ``parts`` C files, or None (see module)."""
+    out = units(text, parts, rare_apart=False)
+    return None if out is None else [src for src, _ in out]
+
+
+def units(text: str, parts: int, rare_apart: bool = True) -> list[tuple[str, bool]] | None:
+    """``text`` as C files: ``(source, rare)`` pairs, ``rare`` True for the one unit of the
+    ``*_rare`` functions (with ``rare_apart``; module docstring), the others spread over
+    ``parts`` units; None when the file does not split (or would be one unit)."""
     lines = text.split("\n")
     first = next((i for i, ln in enumerate(lines) if _FUNC.match(ln)), None)
-    if first is None or parts < 2:
+    if first is None or (parts < 2 and not rare_apart):
         return None
     while first > 0 and lines[first - 1].startswith("/*"):
         first -= 1  # the function's comment goes with it
     head = [("static " + ln) if _HELPER.match(ln) else ln for ln in lines[:first]]
     funcs: list[tuple[str, list[str]]] = []  # (name, lines)
+    rare: list[str] = []
     protos: list[str] = []
     i, pending = first, []
     while i < len(lines):
@@ -46,7 +67,11 @@ def split_c(text: str, parts: int) -> list[str] | None:
         if m:
             end = lines.index("}", i)
             body = [f"{_HIDDEN} {m.group(1)}({m.group(2)}) {{", *lines[i + 1:end + 1]]
-            funcs.append((m.group(1), pending + body))
+            name = _NAME.match(pending[-1]) if pending else None
+            if rare_apart and name and name.group(1).endswith(RARE_SUFFIX):
+                rare += pending + body
+            else:
+                funcs.append((m.group(1), pending + body))
             protos.append(f"{_HIDDEN} {m.group(1)}({m.group(2)});")
             i, pending = end + 1, []
         elif ln.startswith("/*") and ln.endswith("*/") or not ln.strip():
@@ -57,7 +82,8 @@ def split_c(text: str, parts: int) -> list[str] | None:
         else:
             return None  # something this splitter does not know: compile the file whole
     tail = pending + lines[i:]
-    if len(funcs) < parts:
+    parts = max(1, parts - 1) if rare and parts > 1 else parts
+    if len(funcs) < parts or (parts < 2 and not rare):
         return None
     bins: list[list[str]] = [[] for _ in range(parts)]
     sizes = [0] * parts
@@ -67,11 +93,11 @@ def split_c(text: str, parts: int) -> list[str] | None:
         sizes[k] += len(body)
     decl = ["", *protos, ""]
     out = ["\n".join(head + decl + bins[0] + tail)]
-    out += ["\n".join(_without_exports(head) + decl + b) for b in bins[1:]]
+    out += ["\n".join(_without_exports(head) + decl + b) for b in bins[1:] + [rare] if b]
     if "#ifdef __cplusplus" in text:  # the head opens extern "C" {: close it in the others
-        for k in range(1, parts):
+        for k in range(1, len(out)):
             out[k] += "\n#ifdef __cplusplus\n} /* extern \"C\" */\n#endif\n"
-    return out
+    return [(src, bool(rare) and k == len(out) - 1) for k, src in enumerate(out)]
 
 
 def _without_exports(head: list[str]) -> list[str]:
@@ -97,24 +123,27 @@ def compile_parallel(c_file: Path, out: Path, cc: str, flags: Sequence[str], par
     subprocess.CalledProcessError
         When the compiler or the linker fails (its stderr attached).
     """
-    pieces = split_c(c_file.read_text(), parts)
+    pieces = units(c_file.read_text(), parts)
     if pieces is None:
         subprocess.run([cc, *flags, "-shared", str(c_file), "-o", str(out), "-lm"], check=True,
                        capture_output=True)
         return
     objs, procs = [], []
-    for k, src in enumerate(pieces):
+    failed = None
+    for k, (src, rare) in enumerate(pieces):
         part = c_file.with_name(f"{c_file.stem}_part{k}.c")
         part.write_text(src)
         obj = part.with_suffix(".o")
         objs.append(str(obj))
-        procs.append(subprocess.Popen([cc, *flags, "-c", str(part), "-o", str(obj)],
+        procs.append(subprocess.Popen([cc, *flags, *(RARE_FLAGS if rare else ()), "-c",
+                                       str(part), "-o", str(obj)],
                                       stdout=subprocess.PIPE, stderr=subprocess.PIPE))
-    failed = None
-    for p in procs:
-        _, err = p.communicate()
-        if p.returncode and failed is None:
-            failed = subprocess.CalledProcessError(p.returncode, p.args, stderr=err)
+        if parts < 2 or k == len(pieces) - 1:  # one process at a time when asked for one
+            for p in procs:
+                _, err = p.communicate()
+                if p.returncode and failed is None:
+                    failed = subprocess.CalledProcessError(p.returncode, p.args, stderr=err)
+            procs = []
     if failed is not None:
         raise failed
     subprocess.run([cc, *flags, "-shared", *objs, "-o", str(out), "-lm"], check=True,

@@ -175,3 +175,55 @@ def test_split_compile_gives_the_same_library_as_the_whole_file(tmp_path):
     assert np.array_equal(outs[1], outs[2])
     want = np.asarray(whole_fn(ca.DM([0.1, -0.7, 2.3]))).ravel()
     assert np.abs(outs[1] - want).max() < 1e-12
+
+
+def test_rare_functions_compile_in_a_unit_of_their_own_at_O1_with_the_same_results(
+        tmp_path, monkeypatch):
+    """Functions named ``*_rare`` (the branches of blocks.symbolic.only_where) go to one unit
+    compiled with -O1 after the caller's flags; the library computes the same bits."""
+    import subprocess
+
+    import casadi as ca
+
+    import blocks.csplit as csplit
+    from blocks.compiled import c_compiler
+
+    x = ca.SX.sym("x", 3)
+    fns = [ca.Function(f"g{i}", [x], [ca.sin(x * (i + 1)) + ca.cos(x) ** i]) for i in range(3)]
+    fns.append(ca.Function("h_rare", [x], [ca.exp(-x) * ca.tanh(x) + ca.sqrt(1 + x * x)]))
+    X = ca.MX.sym("X", 3)
+    y = X
+    for g in fns:
+        y = g(y) + X
+    whole_fn = ca.Function("chained", [X], [y])
+    cg = ca.CodeGenerator("chained.c", {"with_header": False})
+    cg.add(whole_fn)
+    cg.generate(str(tmp_path) + "/")
+    c_file = tmp_path / "chained.c"
+    text = c_file.read_text()
+    for parts in (1, 2, 3):
+        pieces = csplit.units(text, parts)
+        assert pieces is not None and pieces[-1][1] and not any(r for _, r in pieces[:-1])
+        assert len(pieces) == max(2, parts)
+        assert "h_rare" in pieces[-1][0] and all("h_rare:" not in s for s, _ in pieces[:-1])
+    assert all(r is False for _, r in csplit.units(text, 2, rare_apart=False))
+    cc, _ = c_compiler()
+    calls, real = [], subprocess.Popen
+
+    def popen(args, **kw):
+        calls.append(list(args))
+        return real(args, **kw)
+
+    monkeypatch.setattr(csplit.subprocess, "Popen", popen)
+    outs = {}
+    for n in (1, 2):
+        so = tmp_path / f"lib{n}.so"
+        csplit.compile_parallel(c_file, so, cc, ["-O2", "-fPIC"], n)
+        f = ca.external("chained", str(so))
+        outs[n] = np.asarray(f(ca.DM([0.1, -0.7, 2.3]))).ravel()
+    calls = [a for a in calls if "-c" in a]  # the units (not the links)
+    rare_calls = [a for a in calls if "-O1" in a]
+    assert len(calls) == 4 and len(rare_calls) == 2
+    assert all(a.index("-O1") > a.index("-O2") for a in rare_calls)  # the later flag wins
+    np.testing.assert_array_equal(outs[1], outs[2])
+    np.testing.assert_array_equal(outs[1], np.asarray(whole_fn(ca.DM([0.1, -0.7, 2.3]))).ravel())

@@ -44,6 +44,7 @@ import numpy as np
 
 from ..constraints.exact_lp import LP_MAX_H
 from ..constraints.monitor import BoundMonitor, BoundWarning
+from ..csplit import RARE_SUFFIX
 from ..symbolic import only_where
 
 #: ||k|| at or below which the action is switched off (pseudo-code lines 5-6).
@@ -223,7 +224,8 @@ class BoundReporting:
         scalars out) where a constraint is active, else (0, 1, 0, 1) without evaluating it
         (`blocks.symbolic.only_where`), as the numeric law returns when none is."""
         sym = [ca.SX.sym(f"u{i}", v.sparsity()) for i, v in enumerate(u)]
-        fn = ca.Function(f"{self.gain_name[2:4].lower()}_bounds", sym, list(bounds(*sym)))
+        fn = ca.Function(f"{self.gain_name[2:4].lower()}_bounds{RARE_SUFFIX}", sym,
+                         list(bounds(*sym)))  # *_rare: compiled at -O1 (blocks.csplit)
         return only_where(ca.sum1(active) > 0.5, fn, u, (0.0, 1.0, 0.0, 1.0))
 
     def symbolic_output(self, t: Any, x: Any, u: list[Any]) -> tuple[Any, ...]:
