@@ -16,9 +16,13 @@ generation, compilation and loading; only the load when the library is cached).
 ``--drake-python PATH`` also runs `bench/drake_reference.py` (bench/core.py's reference loop
 built from Drake's C++ systems only) with that interpreter, once before and once after the
 timed runs, and reports ``drake_cpp_per_tick_us`` (the median of both) and
-``compiled_vs_drake_cpp_tick`` (this run's compiled µs per tick / Drake's).
+``compiled_vs_drake_cpp_tick`` (this run's compiled µs per tick / Drake's); the same in
+process CPU time (``compiled_cpu_per_tick_us``, ``drake_cpp_cpu_per_tick_us``,
+``compiled_vs_drake_cpp_tick_cpu``), which a loaded machine inflates less than wall time.
+``--compiled-only``: no interpreted runs and no per-block timing (the compiled figures and
+Drake's alone, e.g. on a busy machine).
 
-    python bench/case_study.py [--runs 3] [--json] [--drake-python PATH]
+    python bench/case_study.py [--runs 3] [--json] [--drake-python PATH] [--compiled-only]
 """
 
 from __future__ import annotations
@@ -42,7 +46,7 @@ def _until(model):
     return ("lam.lam", lambda v: v[0] >= end)
 
 
-def timed_runs(runs: int) -> dict[str, float]:
+def timed_runs(runs: int, interpreted: bool = True) -> dict[str, float]:
     """Interpreted and compiled runs, alternating; the compiled one's one-off costs."""
     model = build_section7()
     until = _until(model)
@@ -51,28 +55,34 @@ def timed_runs(runs: int) -> dict[str, float]:
     fast = CompiledSimulator(build_section7().diagram, progress=False)
     fast.prepare(until)
     trace_s = time.perf_counter() - t0 - fast.build_s["compile"]
-    walls, fast_walls = [], []
+    walls, fast_walls, fast_cpus = [], [], []
     ticks = 0
     for _ in range(runs):
-        for s, w in ((sim, walls), (fast, fast_walls)):
-            t0 = time.perf_counter()
+        for s, w in ((sim, walls), (fast, fast_walls))[0 if interpreted else 1:]:
+            t0, c0 = time.perf_counter(), time.process_time()
             res = s.run(60.0, until=until)
             w.append(time.perf_counter() - t0)
+            if s is fast:
+                fast_cpus.append(time.process_time() - c0)
             ticks = res.metadata["ticks"]
     fw = statistics.median(fast_walls)
-    return {"wall_s": statistics.median(walls), "wall_best_s": min(walls), "ticks": ticks,
-            "compiled_wall_s": fw, "compiled_wall_best_s": min(fast_walls),
-            "compiled_per_tick_us": fw / ticks * 1e6, "compiled_trace_s": trace_s,
-            "compiled_compile_s": fast.build_s["compile"]}
+    out = {"ticks": ticks, "compiled_wall_s": fw, "compiled_wall_best_s": min(fast_walls),
+           "compiled_per_tick_us": fw / ticks * 1e6,
+           "compiled_cpu_per_tick_us": statistics.median(fast_cpus) / ticks * 1e6,
+           "compiled_trace_s": trace_s, "compiled_compile_s": fast.build_s["compile"]}
+    if interpreted:
+        out.update(wall_s=statistics.median(walls), wall_best_s=min(walls))
+    return out
 
 
-def drake_per_tick(python: str, runs: int = 5) -> float:
-    """µs per tick of Drake's all-C++ reference loop (bench/drake_reference.py)."""
+def drake_per_tick(python: str, runs: int = 5) -> tuple[float, float]:
+    """µs per tick of Drake's all-C++ reference loop (bench/drake_reference.py): wall and
+    process CPU time."""
     script = Path(__file__).with_name("drake_reference.py")
     done = subprocess.run([python, str(script), "--runs", str(runs)], capture_output=True,
                           text=True, check=True)
     out = json.loads(done.stdout)
-    return out["wall_s"] / out["ticks"] * 1e6
+    return out["wall_s"] / out["ticks"] * 1e6, out["cpu_s"] / out["ticks"] * 1e6
 
 
 def per_block() -> dict[str, float]:
@@ -89,16 +99,25 @@ def main() -> None:
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--drake-python", metavar="PATH",
                     help="an interpreter with pydrake: also time Drake's all-C++ loop")
+    ap.add_argument("--compiled-only", action="store_true",
+                    help="no interpreted runs, no per-block timing")
     args = ap.parse_args()
     warnings.simplefilter("ignore")  # the run's BoundWarning is a result, not a bench concern
     drake = [drake_per_tick(args.drake_python)] if args.drake_python else []
-    out = timed_runs(args.runs)
+    out = timed_runs(args.runs, not args.compiled_only)
+    out["uptime"] = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
     if args.drake_python:
         drake.append(drake_per_tick(args.drake_python))
-        out["drake_cpp_per_tick_us"] = statistics.median(drake)
-        out["drake_cpp_per_tick_us_each"] = drake
+        out["drake_cpp_per_tick_us"] = statistics.median([d[0] for d in drake])
+        out["drake_cpp_per_tick_us_each"] = [d[0] for d in drake]
+        out["drake_cpp_cpu_per_tick_us"] = statistics.median([d[1] for d in drake])
         out["compiled_vs_drake_cpp_tick"] = (out["compiled_per_tick_us"]
                                              / out["drake_cpp_per_tick_us"])
+        out["compiled_vs_drake_cpp_tick_cpu"] = (out["compiled_cpu_per_tick_us"]
+                                                 / out["drake_cpp_cpu_per_tick_us"])
+    if args.compiled_only:
+        print(json.dumps(out) if args.json else "\n".join(f"{k}: {v}" for k, v in out.items()))
+        return
     wall, best, ticks = out["wall_s"], out["wall_best_s"], out["ticks"]
     out["per_tick_us"] = wall / ticks * 1e6
     out["per_block_us"] = blocks = per_block()

@@ -11,7 +11,13 @@ generation and the C compile of the chunk for other ``chunk_ticks``. With ``--js
 JSON object (``variants``: name -> compile_s, per_tick_us, per_tick_best_us; ``codegen_s``,
 ``c_lines``, ``chunks``: chunk_ticks -> compile_s, ``uptime``).
 
-    python bench/compile.py [--rounds 5] [--parts 2] [--json]
+``--units``: instead, the compiler CPU seconds (``os.times`` of the compiler, so less
+sensitive to the machine's load than wall time) of each unit of the default build
+(`blocks.csplit.units`: the ``*_rare`` functions in a unit of their own at ``-O1``) and of
+the same file split without that unit, all at ``-O2``, ``--rounds`` times alternating
+(``units_cpu_s``: "rare_apart" / "lines_only" -> one list of per-unit seconds per round).
+
+    python bench/compile.py [--rounds 5] [--parts 2] [--json] [--units]
 """
 
 from __future__ import annotations
@@ -30,7 +36,7 @@ import casadi as ca
 import numpy as np
 
 from blocks.compiled import c_compiler
-from blocks.csplit import compile_parallel
+from blocks.csplit import RARE_FLAGS, compile_parallel, units
 from diagrams.cases.section7 import build_section7
 from diagrams.compiled import CompiledSimulator
 from diagrams.compiled import runner as compiled_runner
@@ -138,12 +144,47 @@ def measure(rounds: int, parts: int) -> dict:
     return out
 
 
+def measure_units(rounds: int, parts: int) -> dict:
+    """Compiler CPU seconds per unit, the default split against the split by lines only."""
+    warnings.simplefilter("ignore")
+    cc, _ = c_compiler()
+    out: dict = {"uptime": uptime(), "parts": parts,
+                 "units_cpu_s": {"rare_apart": [], "lines_only": []}}
+    fn, _ = chunk_of(4096)
+    with tempfile.TemporaryDirectory() as tmp:
+        text = generate(fn, "chunk_units", Path(tmp)).read_text()
+        splits = {"rare_apart": units(text, parts),
+                  "lines_only": units(text, parts, rare_apart=False)}
+        for _ in range(rounds):
+            for name, pieces in splits.items():
+                cpu = []
+                for k, (src, rare) in enumerate(pieces or []):
+                    part = Path(tmp) / f"{name}{k}.c"
+                    part.write_text(src)
+                    t0 = os.times()
+                    subprocess.run([cc, "-O2", "-fPIC", *(RARE_FLAGS if rare else ()), "-c",
+                                    str(part), "-o", str(part.with_suffix(".o"))], check=True)
+                    t1 = os.times()
+                    cpu.append(round(t1.children_user + t1.children_system
+                                     - t0.children_user - t0.children_system, 2))
+                out["units_cpu_s"][name].append(cpu)
+    out["uptime_after"] = uptime()
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--parts", type=int, default=2)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--units", action="store_true", help="compiler CPU per unit (see above)")
     args = ap.parse_args()
+    if args.units:
+        m = measure_units(max(1, args.rounds), max(2, args.parts))
+        print(json.dumps(m) if args.json else "\n".join(
+            [f"load: {m['uptime']}"] + [f"  {k}: {v}" for k, v in m["units_cpu_s"].items()]
+            + [f"load after: {m['uptime_after']}"]))
+        return
     m = measure(max(1, args.rounds), max(2, args.parts))
     if args.json:
         print(json.dumps(m))

@@ -2,7 +2,8 @@
 
 Run by ``bench/core.py --drake-python PATH`` with an interpreter that has pydrake (Drake is
 not a project dependency); prints one JSON object: ``wall_s`` (median of ``--runs``
-``AdvanceTo(10)`` calls, logging x, the sensor samples and u), ``ticks`` and the logged x.
+``AdvanceTo(10)`` calls, logging x, the sensor samples and u), ``cpu_s`` (their median
+process CPU time), ``ticks`` and the logged x.
 
 The loop: a continuous double integrator x'' = u (`LinearSystem`), a 5 ms `ZeroOrderHold`
 sensor of (x, xdot), the PD law u = -20 (x_s - r) - 5 xdot_s as a `MatrixGain` on
@@ -59,11 +60,11 @@ def timed_run(diagram, logs) -> tuple[float, np.ndarray]:
     integ = ResetIntegratorFromFlags(sim, "runge_kutta3", H)
     integ.set_fixed_step_mode(True)
     sim.Initialize()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     sim.AdvanceTo(T_END)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     x = logs[0].FindLog(sim.get_context()).data()
-    return wall, x
+    return wall, cpu, x
 
 
 def main() -> None:
@@ -72,12 +73,14 @@ def main() -> None:
     args = ap.parse_args()
     diagram, logs = build()
     timed_run(diagram, logs)  # warm-up
-    walls, x = [], None
+    walls, cpus, x = [], [], None
     for _ in range(max(1, args.runs)):
-        w, x = timed_run(diagram, logs)
+        w, c, x = timed_run(diagram, logs)
         walls.append(w)
+        cpus.append(c)
     print(json.dumps({"wall_s": statistics.median(walls), "wall_best_s": min(walls),
-                      "ticks": int(x.shape[1]), "x": x[0].tolist()}))
+                      "cpu_s": statistics.median(cpus), "ticks": int(x.shape[1]),
+                      "x": x[0].tolist()}))
 
 
 if __name__ == "__main__":
