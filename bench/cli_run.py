@@ -10,7 +10,11 @@ Printed per mode: the whole process's wall time and the simulation phase
 interpreted / auto; with ``--json`` one JSON object with ``auto_wall_s``,
 ``interpreted_wall_s``, ``auto_sim_s``, ``interpreted_sim_s`` (medians), their ``*_best_s``,
 ``wall_ratio``, ``sim_ratio``, ``mode_used`` and ``uptime`` (the machine's load before the
-runs). The two summaries' claims are compared too (``same_claims``).
+runs). The two summaries' claims are compared too (``same_claims``), and
+``summary_differs_in`` lists the top-level keys of the two ``summary.json`` whose values
+differ (mode and simulation wall time aside). ``*_cpu_s`` and ``cpu_ratio``: the CPU seconds
+of each process with everything it forked (compilers, figure processes), which a loaded
+machine inflates less than wall time.
 
     python bench/cli_run.py [--runs 3] [--json] [--cold]
 """
@@ -30,14 +34,23 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def one_run(mode: str, out: Path, env: dict[str, str]) -> tuple[float, dict]:
-    """Wall time of one ``smcosim run --mode MODE`` process and its summary."""
-    t0 = time.perf_counter()
+def one_run(mode: str, out: Path, env: dict[str, str]) -> tuple[float, dict, float]:
+    """Wall time of one ``smcosim run --mode MODE`` process, its summary, and the CPU seconds
+    of the process and the ones it forked (compilers and figure processes included)."""
+    t0, c0 = time.perf_counter(), os.times()
     subprocess.run([sys.executable, "-m", "diagrams.cli", "run", "--out", str(out),
                     "--no-progress", "--mode", mode], cwd=ROOT, env=env, check=True,
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    wall = time.perf_counter() - t0
-    return wall, json.loads((out / "summary.json").read_text())
+    wall, c1 = time.perf_counter() - t0, os.times()
+    cpu = c1.children_user + c1.children_system - c0.children_user - c0.children_system
+    return wall, json.loads((out / "summary.json").read_text()), cpu
+
+
+def summary_differences(a: dict, b: dict) -> list[str]:
+    """The top-level keys of two summaries whose values differ (the mode and the wall time of
+    the simulation aside)."""
+    keys = (set(a) | set(b)) - {"mode", "wall_s_simulation"}
+    return sorted(k for k in keys if a.get(k) != b.get(k))
 
 
 def uptime() -> str:
@@ -53,25 +66,32 @@ def measure(runs: int, cold: bool) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         if cold:
             cold_env = {**env, "SMCOSIM_CACHE": str(Path(tmp) / "cache")}
-            out["cold_auto_wall_s"], s = one_run("auto", Path(tmp) / "cold", cold_env)
+            out["cold_auto_wall_s"], s, out["cold_auto_cpu_s"] = one_run(
+                "auto", Path(tmp) / "cold", cold_env)
             out["cold_auto_sim_s"] = s["wall_s_simulation"]
         one_run("auto", Path(tmp) / "warm", env)  # warms the cache of this user
         walls: dict[str, list[float]] = {"auto": [], "interpreted": []}
         sims: dict[str, list[float]] = {"auto": [], "interpreted": []}
+        cpus: dict[str, list[float]] = {"auto": [], "interpreted": []}
         last: dict[str, dict] = {}
         for _ in range(runs):
             for mode in walls:
-                wall, s = one_run(mode, Path(tmp) / mode, env)
+                wall, s, cpu = one_run(mode, Path(tmp) / mode, env)
                 walls[mode].append(wall)
                 sims[mode].append(s["wall_s_simulation"])
+                cpus[mode].append(cpu)
                 last[mode] = s
     for mode in walls:
+        out[f"{mode}_cpu_s"] = statistics.median(cpus[mode])
         out[f"{mode}_wall_s"] = statistics.median(walls[mode])
         out[f"{mode}_wall_best_s"] = min(walls[mode])
         out[f"{mode}_sim_s"] = statistics.median(sims[mode])
         out[f"{mode}_sim_best_s"] = min(sims[mode])
     out["wall_ratio"] = out["interpreted_wall_s"] / out["auto_wall_s"]
     out["sim_ratio"] = out["interpreted_sim_s"] / out["auto_sim_s"]
+    out["cpu_ratio"] = out["interpreted_cpu_s"] / out["auto_cpu_s"]
+    out["summary_differs_in"] = summary_differences(last["auto"], last["interpreted"])
+    out["uptime_after"] = uptime()
     out["mode_used"] = last["auto"].get("mode")
     out["same_claims"] = ([c["holds"] for c in last["auto"]["claims"]]
                           == [c["holds"] for c in last["interpreted"]["claims"]])
@@ -98,8 +118,10 @@ def main() -> None:
               f"{m[f'{mode}_wall_best_s']:.2f}), simulation {m[f'{mode}_sim_s']:6.2f} s (best "
               f"{m[f'{mode}_sim_best_s']:.2f}), median of {m['runs']}")
     print(f"auto ran {m['mode_used']}; interpreted / auto: whole process "
-          f"{m['wall_ratio']:.2f}x, simulation {m['sim_ratio']:.2f}x; same claims: "
-          f"{m['same_claims']}")
+          f"{m['wall_ratio']:.2f}x ({m['cpu_ratio']:.2f}x in CPU seconds), simulation "
+          f"{m['sim_ratio']:.2f}x; same claims: {m['same_claims']}; summaries differ in: "
+          f"{m['summary_differs_in'] or 'nothing'}")
+    print(f"load after: {m['uptime_after']}")
 
 
 if __name__ == "__main__":
