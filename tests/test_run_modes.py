@@ -142,6 +142,22 @@ def test_auto_repeats_interpreted_a_run_stopped_by_a_non_finite_compiled_bound()
         run_chosen(Chosen(Stops(), "compiled", "test", "compiled"), _reference(), 0.01)
 
 
+def _chained_c(fns, folder):
+    """``X -> fns[-1](...fns[0](X) + X...) + X`` (MX calling each SX function) and its
+    generated C file in ``folder``."""
+    import casadi as ca
+
+    X = ca.MX.sym("X", 3)
+    y = X
+    for g in fns:
+        y = g(y) + X
+    whole_fn = ca.Function("chained", [X], [y])
+    cg = ca.CodeGenerator("chained.c", {"with_header": False})
+    cg.add(whole_fn)
+    cg.generate(str(folder) + "/")
+    return whole_fn, folder / "chained.c"
+
+
 def test_split_compile_gives_the_same_library_as_the_whole_file(tmp_path):
     """A generated file of several functions compiled as 2 units at once: same outputs, bit
     for bit, as the file compiled whole; a file of unknown layout is not split."""
@@ -152,15 +168,7 @@ def test_split_compile_gives_the_same_library_as_the_whole_file(tmp_path):
 
     x = ca.SX.sym("x", 3)
     parts = [ca.Function(f"g{i}", [x], [ca.sin(x * (i + 1)) + ca.cos(x) ** i]) for i in range(4)]
-    X = ca.MX.sym("X", 3)
-    y = X
-    for g in parts:
-        y = g(y) + X
-    whole_fn = ca.Function("chained", [X], [y])
-    cg = ca.CodeGenerator("chained.c", {"with_header": False})
-    cg.add(whole_fn)
-    cg.generate(str(tmp_path) + "/")
-    c_file = tmp_path / "chained.c"
+    whole_fn, c_file = _chained_c(parts, tmp_path)
     pieces = split_c(c_file.read_text(), 2)
     assert pieces is not None and len(pieces) == 2
     assert all("casadi_f" in p for p in pieces)
@@ -191,15 +199,7 @@ def test_rare_functions_compile_in_a_unit_of_their_own_at_O1_with_the_same_resul
     x = ca.SX.sym("x", 3)
     fns = [ca.Function(f"g{i}", [x], [ca.sin(x * (i + 1)) + ca.cos(x) ** i]) for i in range(3)]
     fns.append(ca.Function("h_rare", [x], [ca.exp(-x) * ca.tanh(x) + ca.sqrt(1 + x * x)]))
-    X = ca.MX.sym("X", 3)
-    y = X
-    for g in fns:
-        y = g(y) + X
-    whole_fn = ca.Function("chained", [X], [y])
-    cg = ca.CodeGenerator("chained.c", {"with_header": False})
-    cg.add(whole_fn)
-    cg.generate(str(tmp_path) + "/")
-    c_file = tmp_path / "chained.c"
+    whole_fn, c_file = _chained_c(fns, tmp_path)
     text = c_file.read_text()
     for parts in (1, 2, 3):
         pieces = csplit.units(text, parts)
