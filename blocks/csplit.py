@@ -11,10 +11,11 @@ every function is unchanged, so the library computes the same numbers as the one
 
 Functions whose CasADi name ends in ``_rare`` (the branches of `blocks.symbolic.only_where`,
 taken at few ticks: a switching law's u+ bounds, tens of thousands of lines of straight-line
-code) go to a unit of their own, compiled with ``-O1`` after the caller's flags: it takes
-about half the time of ``-O2`` on that code (measured, docs/performance.md), and no
-optimisation level changes a result (no ``-ffast-math``; the round-off tests build at other
-levels). The other units keep the caller's flags.
+code), and the functions that only they call, go to a unit of their own, compiled with
+``-O1`` after the caller's flags: it takes about half the time of ``-O2`` on that code
+(measured, docs/performance.md), and no optimisation level changes a result (no
+``-ffast-math``; the round-off tests build at other levels). The other units keep the
+caller's flags.
 
 A file whose layout is not the one expected (anything but functions, comments and blank
 lines between the head and the API) is not split: `split_c` returns None and the caller
@@ -38,6 +39,7 @@ _FUNC = re.compile(r"^static int (casadi_f\d+)\((.*)\) \{$")
 _HELPER = re.compile(r"^(casadi_real|casadi_int|void|int) casadi_\w+\(")
 _HIDDEN = '__attribute__((visibility("hidden"))) int'
 _NAME = re.compile(r"^/\* (\w+):\(")
+_CALL = re.compile(r"\b(casadi_f\d+)\(")
 
 
 def split_c(text: str, parts: int) -> list[str] | None:
@@ -47,9 +49,11 @@ def split_c(text: str, parts: int) -> list[str] | None:
 
 
 def units(text: str, parts: int, rare_apart: bool = True) -> list[tuple[str, bool]] | None:
-    """``text`` as C files: ``(source, rare)`` pairs, ``rare`` True for the one unit of the
-    ``*_rare`` functions (with ``rare_apart``; module docstring), the others spread over
-    ``parts`` units; None when the file does not split (or would be one unit)."""
+    """``text`` as C files: ``(source, rare)`` pairs, ``rare`` True for the units of the
+    ``*_rare`` functions and their helpers (with ``rare_apart``; module docstring: up to
+    ``parts`` of them, the bulk of a fused diagram's code), the others spread over
+    ``parts - 1`` units (``parts`` without rare functions); None when the file does not split
+    (or would be one unit)."""
     lines = text.split("\n")
     first = next((i for i, ln in enumerate(lines) if _FUNC.match(ln)), None)
     if first is None or (parts < 2 and not rare_apart):
@@ -58,7 +62,7 @@ def units(text: str, parts: int, rare_apart: bool = True) -> list[tuple[str, boo
         first -= 1  # the function's comment goes with it
     head = [("static " + ln) if _HELPER.match(ln) else ln for ln in lines[:first]]
     funcs: list[tuple[str, list[str]]] = []  # (name, lines)
-    rare: list[str] = []
+    rare_names: set[str] = set()
     protos: list[str] = []
     i, pending = first, []
     while i < len(lines):
@@ -69,9 +73,8 @@ def units(text: str, parts: int, rare_apart: bool = True) -> list[tuple[str, boo
             body = [f"{_HIDDEN} {m.group(1)}({m.group(2)}) {{", *lines[i + 1:end + 1]]
             name = _NAME.match(pending[-1]) if pending else None
             if rare_apart and name and name.group(1).endswith(RARE_SUFFIX):
-                rare += pending + body
-            else:
-                funcs.append((m.group(1), pending + body))
+                rare_names.add(m.group(1))
+            funcs.append((m.group(1), pending + body))
             protos.append(f"{_HIDDEN} {m.group(1)}({m.group(2)});")
             i, pending = end + 1, []
         elif ln.startswith("/*") and ln.endswith("*/") or not ln.strip():
@@ -82,22 +85,53 @@ def units(text: str, parts: int, rare_apart: bool = True) -> list[tuple[str, boo
         else:
             return None  # something this splitter does not know: compile the file whole
     tail = pending + lines[i:]
+    rare_names = _only_called_from(funcs, rare_names, tail)
+    rare = [(f, body) for f, body in funcs if f in rare_names]
+    funcs = [(f, body) for f, body in funcs if f not in rare_names]
+    n_rare = min(len(rare), max(1, parts)) if rare else 0  # the rare code is the bulk
     parts = max(1, parts - 1) if rare and parts > 1 else parts
     if len(funcs) < parts or (parts < 2 and not rare):
         return None
-    bins: list[list[str]] = [[] for _ in range(parts)]
-    sizes = [0] * parts
-    for _, body in sorted(funcs, key=lambda f: -len(f[1])):  # largest first, to the lightest
-        k = sizes.index(min(sizes))
-        bins[k] += body
-        sizes[k] += len(body)
+    bins = _spread(funcs, parts) + _spread(rare, n_rare)
     decl = ["", *protos, ""]
     out = ["\n".join(head + decl + bins[0] + tail)]
-    out += ["\n".join(_without_exports(head) + decl + b) for b in bins[1:] + [rare] if b]
+    out += ["\n".join(_without_exports(head) + decl + b) for b in bins[1:]]
     if "#ifdef __cplusplus" in text:  # the head opens extern "C" {: close it in the others
         for k in range(1, len(out)):
             out[k] += "\n#ifdef __cplusplus\n} /* extern \"C\" */\n#endif\n"
-    return [(src, bool(rare) and k == len(out) - 1) for k, src in enumerate(out)]
+    return [(src, k >= parts) for k, src in enumerate(out)]
+
+
+def _spread(funcs: list[tuple[str, list[str]]], n: int) -> list[list[str]]:
+    """The functions' lines in ``n`` bins of about equal size (largest first, to the
+    lightest)."""
+    bins: list[list[str]] = [[] for _ in range(n)]
+    sizes = [0] * n
+    for _, body in sorted(funcs, key=lambda f: -len(f[1])):
+        k = sizes.index(min(sizes))
+        bins[k] += body
+        sizes[k] += len(body)
+    return bins
+
+
+def _only_called_from(funcs: list[tuple[str, list[str]]], rare: set[str], tail: list[str]
+                      ) -> set[str]:
+    """``rare`` with every function called only from rare functions (their helpers: the
+    pieces of an LP solved only at some ticks), the calls read off the generated C."""
+    if not rare:
+        return rare
+    called_by: dict[str, set[str]] = {f: set() for f, _ in funcs}
+    for f, body in [*funcs, ("<api>", tail)]:
+        for g in set(_CALL.findall("\n".join(body))) - {f}:
+            if g in called_by:
+                called_by[g].add(f)
+    rare = set(rare)
+    grew = True
+    while grew:
+        new = {g for g, by in called_by.items() if g not in rare and by and by <= rare}
+        rare |= new
+        grew = bool(new)
+    return rare
 
 
 def _without_exports(head: list[str]) -> list[str]:

@@ -187,8 +187,9 @@ def test_split_compile_gives_the_same_library_as_the_whole_file(tmp_path):
 
 def test_rare_functions_compile_in_a_unit_of_their_own_at_O1_with_the_same_results(
         tmp_path, monkeypatch):
-    """Functions named ``*_rare`` (the branches of blocks.symbolic.only_where) go to one unit
-    compiled with -O1 after the caller's flags; the library computes the same bits."""
+    """Functions named ``*_rare`` (the branches of blocks.symbolic.only_where) and the ones only
+    they call go to a unit compiled with -O1 after the caller's flags; the library computes
+    the same bits."""
     import subprocess
 
     import casadi as ca
@@ -198,14 +199,17 @@ def test_rare_functions_compile_in_a_unit_of_their_own_at_O1_with_the_same_resul
 
     x = ca.SX.sym("x", 3)
     fns = [ca.Function(f"g{i}", [x], [ca.sin(x * (i + 1)) + ca.cos(x) ** i]) for i in range(3)]
-    fns.append(ca.Function("h_rare", [x], [ca.exp(-x) * ca.tanh(x) + ca.sqrt(1 + x * x)]))
+    helper = ca.Function("helper", [x], [ca.exp(-x) * ca.tanh(x)])  # called only by h_rare
+    xm = ca.MX.sym("x", 3)
+    fns.append(ca.Function("h_rare", [xm], [helper(xm) + ca.sqrt(1 + xm * xm)]))
     whole_fn, c_file = _chained_c(fns, tmp_path)
     text = c_file.read_text()
-    for parts in (1, 2, 3):
+    for parts, normal, rare in ((1, 1, 1), (2, 1, 2), (3, 2, 2)):
         pieces = csplit.units(text, parts)
-        assert pieces is not None and pieces[-1][1] and not any(r for _, r in pieces[:-1])
-        assert len(pieces) == max(2, parts)
-        assert "h_rare" in pieces[-1][0] and all("h_rare:" not in s for s, _ in pieces[:-1])
+        assert [r for _, r in pieces] == [False] * normal + [True] * rare
+        for name in ("h_rare:", "helper:"):  # the helper: called by h_rare alone
+            assert sum(name in s for s, r in pieces if r) == 1
+            assert not any(name in s for s, r in pieces if not r)
     assert all(r is False for _, r in csplit.units(text, 2, rare_apart=False))
     cc, _ = c_compiler()
     calls, real = [], subprocess.Popen
@@ -223,7 +227,7 @@ def test_rare_functions_compile_in_a_unit_of_their_own_at_O1_with_the_same_resul
         outs[n] = np.asarray(f(ca.DM([0.1, -0.7, 2.3]))).ravel()
     calls = [a for a in calls if "-c" in a]  # the units (not the links)
     rare_calls = [a for a in calls if "-O1" in a]
-    assert len(calls) == 4 and len(rare_calls) == 2
+    assert len(calls) == 2 + 3 and len(rare_calls) == 1 + 2
     assert all(a.index("-O1") > a.index("-O2") for a in rare_calls)  # the later flag wins
     np.testing.assert_array_equal(outs[1], outs[2])
     np.testing.assert_array_equal(outs[1], np.asarray(whole_fn(ca.DM([0.1, -0.7, 2.3]))).ravel())
