@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from blocks.core import held, same_values
+from blocks.named import input_type
 from blocks.scheme.kinematic import KinematicController
 
 
@@ -43,16 +44,21 @@ def test_kinematic_controller_recomputes_for_new_values_whatever_the_array():
 
     blk = KinematicController(kin, kp=1.0, n=2, m=3, period=0.001)
     zeros = _frozen([0.0, 0.0, 0.0])
+    inputs = input_type(blk)  # the block's named inputs (p_star, p_star_dot, q)
+
+    def u(q):
+        return inputs(zeros, zeros, q)
+
     q = _frozen([0.3, 0.4])
-    x = blk.update(0.0, blk.initial_state(), [zeros, zeros, q])
+    x = blk.update(0.0, blk.initial_state(), u(q))
     assert x[0] is q  # the sensor's read-only array itself
     n = len(calls)
-    assert np.array_equal(blk.output(0.0, x, [zeros, zeros, q])[2], [0.3, 0.4, 0.0])
-    assert blk.update(0.0, x, [zeros, zeros, q]) is x and len(calls) == n  # held: no call
+    assert np.array_equal(blk.output(0.0, x, u(q))[2], [0.3, 0.4, 0.0])
+    assert blk.update(0.0, x, u(q)) is x and len(calls) == n  # held: no call
     mine = np.array([0.3, 0.4])  # a caller's writable array with the same values
-    assert np.array_equal(blk.output(0.0, x, [zeros, zeros, mine])[2], [0.3, 0.4, 0.0])
+    assert np.array_equal(blk.output(0.0, x, u(mine))[2], [0.3, 0.4, 0.0])
     assert len(calls) == n
-    x2 = blk.update(0.0, blk.initial_state(), [zeros, zeros, mine])
+    x2 = blk.update(0.0, blk.initial_state(), u(mine))
     mine[0] = 0.9  # changed in place afterwards: the state kept a copy, the output follows
-    p = blk.output(0.0, x2, [zeros, zeros, mine])[2]
+    p = blk.output(0.0, x2, u(mine))[2]
     assert np.array_equal(p, [0.9, 0.4, 0.0])
