@@ -99,8 +99,8 @@ def test_gains_clear_the_u_plus_bounds_with_margin(case):
 
 def test_the_compiled_panda_reports_the_interpreted_exact_bound(case):
     """summary.json's ``u_plus.<law>.exact`` of the compiled run (the fixture, mode auto)
-    equals the interpreted run's, to the tolerances of tests/summary_tolerance.py."""
-    from summary_tolerance import assert_same_summary
+    equals the interpreted run's, to the tolerances of tests/helpers/summary_tolerance.py."""
+    from helpers.summary_tolerance import assert_same_summary
 
     interpreted = run_panda(progress=False, mode="interpreted")
     assert case.results.metadata["mode"] == "compiled"
