@@ -94,7 +94,7 @@ def test_fmpy_simulate_fmu_runs_it(puma, plant):
     h, steps = 0.001, 50
     x = np.concatenate([Q0, qd0])
     for _ in range(steps):
-        x = _rk4_step(lambda xx, uu: plant.derivative(0.0, xx, [uu]), x, tau, h)
+        x = _rk4_step(lambda xx, uu: plant.derivative(0.0, xx, plant.input_tuple(uu)), x, tau, h)
     assert np.all(np.sign(x[6:]) == np.sign(qd0))
     outs = [f"q[{i + 1}]" for i in range(6)] + [f"qd[{i + 1}]" for i in range(6)]
     cs = simulate_fmu(str(path), fmi_type="CoSimulation", stop_time=h * steps,
@@ -115,7 +115,7 @@ def test_fmpy_simulate_fmu_runs_it(puma, plant):
 def test_cosimulation_matches_native_plant(puma, plant, substeps):
     path, _ = puma
     h = 0.0005
-    f = lambda xx, uu: plant.derivative(0.0, xx, [uu])  # noqa: E731
+    f = lambda xx, uu: plant.derivative(0.0, xx, plant.input_tuple(uu))  # noqa: E731
     with FMUBlock(path, period=h, inputs="tau", outputs=["q", "qd"],
                   parameters={"q0": Q0, "qd0": QD0, "substeps": substeps}) as b:
         assert [(p.name, b.port_shape(p), p.feedthrough) for p in b.outputs] == [
@@ -150,7 +150,7 @@ def test_model_exchange_matches_native_plant(puma, plant):
             x = x0 + rng.normal(scale=0.3, size=12)
             u = rng.normal(scale=10.0, size=6)
             d = b.derivative(0.1, x, [u])
-            assert np.max(np.abs(d - plant.derivative(0.1, x, [u]))) < 1e-10
+            assert np.max(np.abs(d - plant.derivative(0.1, x, plant.input_tuple(u)))) < 1e-10
             q, qd = b.output(0.1, x, [None])  # states: read from x, inputs not needed
             assert np.array_equal(q, x[:6]) and np.array_equal(qd, x[6:])
         # RK4 over the ME derivatives == the CS FMU's internal RK4 (substeps 1)
