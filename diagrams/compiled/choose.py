@@ -30,7 +30,7 @@ from ..simulator import Simulator
 from .runner import CompiledSimulator
 
 __all__ = ["MODES", "Chosen", "InterpretedFallbackWarning", "check_mode", "choose_simulator",
-           "run_chosen"]
+           "run_chosen", "stopped_by_compiled_bound"]
 
 #: The run modes, the default first.
 MODES = ("auto", "compiled", "interpreted")
@@ -142,6 +142,13 @@ def choose_simulator(diagram: Diagram, mode: str = "auto", integrator: str = "rk
                   "interpreted", reason)
 
 
+def stopped_by_compiled_bound(exc: NonFiniteValueError) -> bool:
+    """Whether a compiled run stopped on a non-finite u+ ``bound`` output (more active
+    constraints than the compiled closed forms, docs/compiled.md), the one stop that a run
+    repeated interpreted gets past."""
+    return ".law.bound'" in str(exc)
+
+
 def run_chosen(chosen: Chosen, diagram: Diagram, t_end: float, until: Any = None,
                progress_of: Any = None, integrator: str = "rk4",
                progress: bool | None = None) -> Any:
@@ -153,7 +160,7 @@ def run_chosen(chosen: Chosen, diagram: Diagram, t_end: float, until: Any = None
         return chosen.sim.run(t_end, until=until, progress_of=progress_of)
     except NonFiniteValueError as exc:
         if not (chosen.asked == "auto" and chosen.mode == "compiled"
-                and ".law.bound'" in str(exc)):
+                and stopped_by_compiled_bound(exc)):
             raise
         warnings.warn(f"mode='auto': {exc}: more active constraints than the compiled u+ "
                       "bound's closed forms; the run is repeated interpreted",

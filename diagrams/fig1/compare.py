@@ -87,7 +87,7 @@ def run_variant(name: str, build: Callable[[], Fig1Model], analyse: Callable[...
     ``margin`` of `use_adaptive_gains`, ``solver`` of `use_qp`). The run's warnings (e.g. the
     bound monitor's, or the interpreted fallback's) are kept in the record, not shown.
     """
-    from ..compiled.choose import choose_simulator
+    from ..compiled.choose import choose_simulator, stopped_by_compiled_bound
 
     if name not in VARIANTS:
         raise KeyError(f"compare: no variant {name!r}; variants: {list(VARIANTS)}")
@@ -104,7 +104,8 @@ def run_variant(name: str, build: Callable[[], Fig1Model], analyse: Callable[...
         except NonFiniteValueError as exc:
             # more active constraints than the compiled u+ bound's closed forms
             # (docs/compiled.md): in "auto" mode, the variant runs again interpreted
-            if not (mode == "auto" and chosen.mode == "compiled" and ".law.bound'" in str(exc)):
+            if not (mode == "auto" and chosen.mode == "compiled"
+                    and stopped_by_compiled_bound(exc)):
                 raise
             warnings.warn(f"{exc}: more active constraints than the compiled u+ bound's closed "
                           "forms; this variant ran interpreted", RuntimeWarning, stacklevel=2)
