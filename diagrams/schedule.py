@@ -36,14 +36,20 @@ FINE_BASE = 100  # a base tick this many times below the smallest period is repo
 _serial = itertools.count()
 
 
+def _inputs_source(named: str, idx: tuple[int, ...], vals: str) -> str:
+    """Source building the named tuple ``named`` from the slots ``idx`` of ``vals`` (the
+    generated getters and ticks; ``new`` is `tuple.__new__`)."""
+    return f"new({named}, ({', '.join(f'{vals}[{i}]' for i in idx)},))"
+
+
 def _getter(idx: tuple[int, ...], named: type) -> Callable[[list[Any]], tuple[Any, ...]]:
     """vals -> the block's inputs as its named tuple (`blocks.named`): one generated lambda,
     the slots indexed inline (the integration stages and the event guards call it)."""
     if not idx:
         empty = named()
         return lambda v: empty
-    slots = ", ".join(f"v[{i}]" for i in idx)
-    return eval(f"lambda v: new(named, ({slots},))", {"new": tuple.__new__, "named": named})
+    return eval(f"lambda v: {_inputs_source('named', idx, 'v')}",
+                {"new": tuple.__new__, "named": named})
 
 
 class Entry:
@@ -295,7 +301,7 @@ def compile_tick(pattern: Pattern, refs: dict[int, list[Any]], freeze: frozenset
         ins = f"in_{_ident(e.name)}"  # the block's named tuple of inputs (blocks.named)
         env[ins] = e.named() if not e.idx else e.named
         if e.idx:
-            ins = f"new({ins}, ({', '.join(f'vals[{i}]' for i in e.idx)},))"
+            ins = _inputs_source(ins, e.idx, "vals")
         if e.bi in shared:  # built once for output and update: the very same values
             ins = f"(u_{_ident(e.name)} := {ins})" if j < len(outs) else f"u_{_ident(e.name)}"
         fn = f"{'out' if j < len(outs) else 'upd'}_{_ident(e.name)}"
