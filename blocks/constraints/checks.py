@@ -12,7 +12,7 @@ symbolically (`symbolic_terms`).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import casadi as ca
@@ -216,10 +216,20 @@ class _SetCheck:
         self._cache: dict[bytes, tuple[np.ndarray, tuple[str, ...]]] = {}
         self._f: CompiledFunction
 
-    def _bind(self, fn: ca.Function) -> None:
-        self._f = CompiledFunction(fn)
+    def _compile(self, kind: str, rate: ca.SX, args: dict[str, ca.SX],
+                 terms: Callable[[ca.SX], ca.SX], gram: ca.SX, term_name: str) -> None:
+        """Compile ``[terms(curvature), gram, φ(x, rate) >= 0]`` of the set's constraints into
+        one CasADi function of ``args`` (name -> symbol, in call order), curvature = rateᵀ H_i
+        rate."""
+        cset = self.cset
+        curv = ca.vertcat(*[ca.bilin(H, rate, rate) for H in cset.hessians_sx])
+        self._f = CompiledFunction(ca.Function(
+            f"{cset.name}_{kind}_bound", list(args.values()),
+            [terms(curv), gram, cset.phi_sx(rate) >= 0],
+            list(args), [term_name, "gram", "active"],
+        ))
         g = self._f.res[1]
-        N = self.cset.N
+        N = cset.N
         self._gram = g.reshape((N, N)) if g.ndim == 1 else g  # N = 1: a 1-vector
 
     def symbolic_terms(self, *args: Any) -> tuple[Any, ...]:
@@ -236,6 +246,19 @@ class _SetCheck:
             mask = active01 > 0.5
             hit = self._cache[key] = (np.flatnonzero(mask), self.cset.active_names(mask))
         return hit if hit[0].size else None
+
+    def _bound(self, m: int | None, what: str) -> BoundResult:
+        """`_gains` of the constraints the last call found active (from its terms and Gram
+        matrix); ``m``, ``what``: the bound on the number of active constraints, if any."""
+        terms, _, act = self._f.res
+        sel = self._select(act)
+        if sel is None:
+            return _empty()
+        idx, names = sel
+        gram = self._gram
+        gsub = gram.take(idx, 0).take(idx, 1) if idx.size < self.cset.N else gram
+        return _gains(terms.take(idx), gsub, names, m, what, self.grad_tol, self.rtol,
+                      self.u_plus_form)
 
 
 class PCBoundCheck(_SetCheck):
@@ -271,14 +294,11 @@ class PCBoundCheck(_SetCheck):
         ps, psd = cset.x, ca.SX.sym("p_star_dot", n)
         pr, prd, prdd = (ca.SX.sym(nm, n) for nm in ("p_ref", "p_ref_dot", "p_ref_ddot"))
         G = cset.grad_sx
-        curv = ca.vertcat(*[ca.bilin(H, psd, psd) for H in cset.hessians_sx])
-        D = pc_terms(G, curv, ca.DM(cset.K), self.alpha, pr, prd, prdd, ps, psd)
-        phi = cset.phi_sx(psd)
-        self._bind(ca.Function(
-            f"{cset.name}_pc_bound", [ps, psd, pr, prd, prdd],
-            [D, gram_of(G), phi >= 0],
-            ["p_star", "p_star_dot", "p_ref", "p_ref_dot", "p_ref_ddot"], ["D", "gram", "active"],
-        ))
+        self._compile(
+            "pc", psd,
+            {"p_star": ps, "p_star_dot": psd, "p_ref": pr, "p_ref_dot": prd, "p_ref_ddot": prdd},
+            lambda curv: pc_terms(G, curv, ca.DM(cset.K), self.alpha, pr, prd, prdd, ps, psd),
+            gram_of(G), "D")
 
     def __call__(self, p_ref: np.ndarray, p_ref_dot: np.ndarray, p_ref_ddot: np.ndarray,
                  p_star: np.ndarray, p_star_dot: np.ndarray) -> BoundResult:
@@ -291,16 +311,7 @@ class PCBoundCheck(_SetCheck):
         args[3][...] = p_ref_dot
         args[4][...] = p_ref_ddot
         f.trigger()
-        D, _, act = f.res
-        gram = self._gram
-        sel = self._select(act)
-        if sel is None:
-            return _empty()
-        idx, names = sel
-        h = idx.size
-        gsub = gram.take(idx, 0).take(idx, 1) if h < self.cset.N else gram
-        return _gains(D.take(idx), gsub, names, self.cset.n, "m (workspace dimension)",
-                      self.grad_tol, self.rtol, self.u_plus_form)
+        return self._bound(self.cset.n, "m (workspace dimension)")
 
 
 class RRBoundCheck(_SetCheck):
@@ -315,10 +326,8 @@ class RRBoundCheck(_SetCheck):
         RRS constraints on q (e.g. `diagrams.cases.section7.constraints.rrs_constraints`).
     alpha : float
         α_RR, rad/s.
-    grad_tol, rtol : float
-        Transversality tolerances (`blocks.constraints.bounds`).
-    u_plus_form : bool
-        Also solve the exact bound's u+ form (``exact_u_plus``; else nan): one LP more.
+    grad_tol, rtol, u_plus_form
+        As in `PCBoundCheck`.
     """
 
     def __init__(self, cset: ConstraintSet, alpha: float, grad_tol: float = GRAD_TOL,
@@ -329,13 +338,10 @@ class RRBoundCheck(_SetCheck):
         B = ca.SX.sym("B", n, n)
         jp, bc = ca.SX.sym("jpinv_pd_dot", n), ca.SX.sym("b_c", n)
         G = cset.grad_sx
-        curv = ca.vertcat(*[ca.bilin(H, qd, qd) for H in cset.hessians_sx])
-        F = rr_terms(G, curv, ca.DM(cset.K), self.alpha, qd, jp + B @ bc)
-        phi = cset.phi_sx(qd)
-        self._bind(ca.Function(
-            f"{cset.name}_rr_bound", [q, qd, B, jp, bc], [F, gram_of(G, B), phi >= 0],
-            ["q", "qd", "B", "jpinv_pd_dot", "b_c"], ["F", "gram", "active"],
-        ))
+        self._compile(
+            "rr", qd, {"q": q, "qd": qd, "B": B, "jpinv_pd_dot": jp, "b_c": bc},
+            lambda curv: rr_terms(G, curv, ca.DM(cset.K), self.alpha, qd, jp + B @ bc),
+            gram_of(G, B), "F")
         self._B = self._f.args[2].reshape((n, n), order="F")  # view: write B in place
 
     def __call__(self, q: np.ndarray, qd: np.ndarray, B: np.ndarray,
@@ -349,13 +355,5 @@ class RRBoundCheck(_SetCheck):
         args[3][...] = jpinv_pd_dot
         args[4][...] = 0.0 if b_c is None else b_c
         f.trigger()
-        F, _, act = f.res
-        gram = self._gram
-        sel = self._select(act)
-        if sel is None:
-            return _empty()
-        idx, names = sel
-        gsub = gram.take(idx, 0).take(idx, 1) if idx.size < self.cset.N else gram
-        res = _gains(F.take(idx), gsub, names, None, "", self.grad_tol, self.rtol,
-                     self.u_plus_form)
+        res = self._bound(None, "")
         return res if res.transversal else _rank_reason(res, np.asarray(B), self.grad_tol)
