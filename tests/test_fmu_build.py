@@ -12,6 +12,7 @@ import zipfile
 import casadi as ca
 import numpy as np
 import pytest
+from fmpy.fmi1 import FMICallException
 from fmu_fixtures import read_model_description_text, with_model_description
 
 from blocks.robot import InverseDynamicsJointController, RobotPlant
@@ -229,6 +230,27 @@ def test_fixed_parameter_cannot_change_after_initialisation(puma):
         inst = b._inst
         with pytest.raises(FMUStatusError, match="parameter q0\\[1\\] is fixed"):
             inst.set_values([(b._by_name["q0[1]"], [1.0])], "parameter")
+
+
+def test_types_the_plant_has_none_of_are_refused_by_name(puma):
+    """No Boolean or String variables: an empty request passes, any other is an error naming
+    the call and the type; the status queries without an answer discard (not an error)."""
+    path, _ = puma
+    with FMUBlock(path, period=0.001) as b:
+        b.initial_state()
+        inst = b._inst
+        for vtype in ("Boolean", "String"):
+            assert list(inst.get_typed(vtype, [], 0, 0.0)) == []
+            with pytest.raises(FMUStatusError,
+                               match=f"fmi2Get{vtype}: this FMU has no {vtype} variables"):
+                inst.get_typed(vtype, [0], 1, 0.0)
+        with pytest.raises(FMUStatusError,
+                           match="fmi2SetBoolean: this FMU has no Boolean variables"):
+            inst.set_typed("Boolean", [0], [True], 0.0)
+        for query in (inst.fmu.getStatus, inst.fmu.getIntegerStatus, inst.fmu.getStringStatus):
+            with pytest.raises(FMICallException, match=r"status 2 \(discard\)"):
+                query(0)
+        assert inst.get_typed("Integer", [7 * 6], 1, 0.0) == [1]  # substeps: it has Integers
 
 
 def test_build_plant_fmu_takes_any_forward_dynamics(tmp_path):

@@ -21,7 +21,7 @@ from blocks import StateSpace, UnitDelay, ZeroOrderHold
 from diagrams import Diagram, Simulator
 from diagrams.cli import main
 from diagrams.export import export_fmu
-from fmus import FMUBlock
+from fmus import FMUBlock, FMUStatusError
 
 STEP = 0.001
 
@@ -82,6 +82,22 @@ def test_model_description_has_the_ports(pd_fmu):
                          "x[1]": ("input", "continuous"), "x[2]": ("input", "continuous")}
     assert md.defaultExperiment.stepSize == str(STEP)
     assert md.coSimulation is not None and md.modelExchange is None
+
+
+def test_types_the_export_has_none_of_are_refused_by_name(pd_fmu):
+    """No Integer (nor Boolean, String) variables: an empty request passes, any other is an
+    error naming the call and the type."""
+    with FMUBlock(pd_fmu, period=STEP) as b:
+        b.initial_state()
+        inst = b._inst
+        for vtype in ("Integer", "Boolean", "String"):
+            assert list(inst.get_typed(vtype, [], 0, 0.0)) == []
+            with pytest.raises(FMUStatusError,
+                               match=f"fmi2Get{vtype}: this FMU has no {vtype} variables"):
+                inst.get_typed(vtype, [0], 1, 0.0)
+        with pytest.raises(FMUStatusError,
+                           match="fmi2SetInteger: this FMU has no Integer variables"):
+            inst.set_typed("Integer", [0], [1], 0.0)
 
 
 def test_command_line_writes_the_same_fmu(pd_fmu, tmp_path, capsys):

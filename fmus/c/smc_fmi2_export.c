@@ -231,23 +231,8 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     return fmi2OK;
 }
 
-fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                          fmi2Integer value[]) {
-    (void)vr;
-    (void)value;
-    SMC_CHECK(c, "fmi2GetInteger");
-    if (nvr > 0) return smc_error((Model *)c, "fmi2GetInteger: this FMU has no Integer variables");
-    return fmi2OK;
-}
-
-fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                          const fmi2Integer value[]) {
-    (void)vr;
-    (void)value;
-    SMC_CHECK(c, "fmi2SetInteger");
-    if (nvr > 0) return smc_error((Model *)c, "fmi2SetInteger: this FMU has no Integer variables");
-    return fmi2OK;
-}
+SMC_NO_VARIABLES(fmi2GetInteger, fmi2Integer, "Integer")
+SMC_NO_VARIABLES(fmi2SetInteger, const fmi2Integer, "Integer")
 
 /* ---------------------------------------------------------------------------------------- */
 /* Co-simulation                                                                             */

@@ -178,41 +178,23 @@ fmi2Status fmi2Reset(fmi2Component c) {
     return fmi2OK;
 }
 
-fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                          fmi2Boolean value[]) {
-    (void)vr;
-    (void)value;
-    SMC_CHECK(c, "fmi2GetBoolean");
-    if (nvr > 0) return smc_error((Model *)c, "fmi2GetBoolean: this FMU has no Boolean variables");
-    return fmi2OK;
-}
+/* A getter or setter of a variable type the FMU has none of: an empty request is fine, any
+ * other refused. Also used by the exported controller, which has no Integer variables. */
+#define SMC_NO_VARIABLES(fname, value_type, kind)                                                 \
+    fmi2Status fname(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,                  \
+                     value_type value[]) {                                                        \
+        (void)vr;                                                                                 \
+        (void)value;                                                                              \
+        SMC_CHECK(c, #fname);                                                                     \
+        if (nvr > 0)                                                                              \
+            return smc_error((Model *)c, #fname ": this FMU has no " kind " variables");          \
+        return fmi2OK;                                                                            \
+    }
 
-fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                         fmi2String value[]) {
-    (void)vr;
-    (void)value;
-    SMC_CHECK(c, "fmi2GetString");
-    if (nvr > 0) return smc_error((Model *)c, "fmi2GetString: this FMU has no String variables");
-    return fmi2OK;
-}
-
-fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                          const fmi2Boolean value[]) {
-    (void)vr;
-    (void)value;
-    SMC_CHECK(c, "fmi2SetBoolean");
-    if (nvr > 0) return smc_error((Model *)c, "fmi2SetBoolean: this FMU has no Boolean variables");
-    return fmi2OK;
-}
-
-fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                         const fmi2String value[]) {
-    (void)vr;
-    (void)value;
-    SMC_CHECK(c, "fmi2SetString");
-    if (nvr > 0) return smc_error((Model *)c, "fmi2SetString: this FMU has no String variables");
-    return fmi2OK;
-}
+SMC_NO_VARIABLES(fmi2GetBoolean, fmi2Boolean, "Boolean")
+SMC_NO_VARIABLES(fmi2GetString, fmi2String, "String")
+SMC_NO_VARIABLES(fmi2SetBoolean, const fmi2Boolean, "Boolean")
+SMC_NO_VARIABLES(fmi2SetString, const fmi2String, "String")
 
 /* ---------------------------------------------------------------------------------------- */
 /* FMU state                                                                                 */
@@ -344,12 +326,19 @@ fmi2Status fmi2CancelStep(fmi2Component c) {
     return smc_error((Model *)c, "fmi2CancelStep: not supported (doStep is synchronous)");
 }
 
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
-    (void)s;
-    (void)value;
-    SMC_CHECK(c, "fmi2GetStatus");
-    return fmi2Discard;
-}
+/* A status query with no answer: fmi2Discard (doStep is synchronous, so there is no pending
+ * status to report). */
+#define SMC_DISCARD_STATUS(fname, value_type)                                                     \
+    fmi2Status fname(fmi2Component c, const fmi2StatusKind s, value_type *value) {                \
+        (void)s;                                                                                  \
+        (void)value;                                                                              \
+        SMC_CHECK(c, #fname);                                                                     \
+        return fmi2Discard;                                                                       \
+    }
+
+SMC_DISCARD_STATUS(fmi2GetStatus, fmi2Status)
+SMC_DISCARD_STATUS(fmi2GetIntegerStatus, fmi2Integer)
+SMC_DISCARD_STATUS(fmi2GetStringStatus, fmi2String)
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
     SMC_CHECK(c, "fmi2GetRealStatus");
@@ -358,25 +347,11 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
     return fmi2OK;
 }
 
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
-    (void)s;
-    (void)value;
-    SMC_CHECK(c, "fmi2GetIntegerStatus");
-    return fmi2Discard;
-}
-
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
     SMC_CHECK(c, "fmi2GetBooleanStatus");
     if (s != fmi2Terminated || value == NULL) return fmi2Discard;
     *value = fmi2False;
     return fmi2OK;
-}
-
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
-    (void)s;
-    (void)value;
-    SMC_CHECK(c, "fmi2GetStringStatus");
-    return fmi2Discard;
 }
 
 #endif
