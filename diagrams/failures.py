@@ -38,6 +38,12 @@ __all__ = ["PredicateFailure", "RunState", "block_failure", "failure", "finalize
 Probe = tuple[int, str, Callable[[np.ndarray], Any]]
 
 
+def _of_context(name: str, doc: str) -> property:
+    """A property of `RunState` that reads and writes the attribute ``name`` of its ``ctx``."""
+    return property(lambda self: getattr(self.ctx, name),
+                    lambda self, value: setattr(self.ctx, name, value), doc=doc)
+
+
 @dataclass
 class RunState:
     """The bookkeeping of one run of ``ctx``: where it is, for the report when it ends
@@ -62,23 +68,8 @@ class RunState:
         assert self.ctx.log is not None
         return self.ctx.log
 
-    @property
-    def k(self) -> int:
-        """Ticks completed (the context's tick counter)."""
-        return self.ctx.k
-
-    @k.setter
-    def k(self, value: int) -> None:
-        self.ctx.k = value
-
-    @property
-    def t(self) -> float:
-        """The time of the last tick started, s."""
-        return self.ctx.t
-
-    @t.setter
-    def t(self, value: float) -> None:
-        self.ctx.t = value
+    k = _of_context("k", "Ticks completed (the context's tick counter).")
+    t = _of_context("t", "The time of the last tick started, s.")
 
     def results(self, reason: str, complete: bool = False) -> Any:
         """The results logged so far (see `Log.results`)."""

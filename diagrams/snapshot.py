@@ -27,7 +27,7 @@ checks all of it and raises `SnapshotFormatError` naming the file and the defect
 from __future__ import annotations
 
 import json
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
@@ -111,6 +111,11 @@ def decode(tree: Any, arrays: dict[str, np.ndarray]) -> Any:
     return {k: decode(x, arrays) for k, x in v.items()}
 
 
+def _of_head(key: str, cast: Callable[[Any], Any], doc: str) -> property:
+    """A read-only property of `Snapshot`: the entry ``key`` of its head, as ``cast``."""
+    return property(lambda self: cast(self.head[key]), doc=doc)
+
+
 class Snapshot:
     """The complete state of a run at the end of a tick (module docstring).
 
@@ -128,25 +133,11 @@ class Snapshot:
         self.head = dict(head, format=FORMAT, version=FORMAT_VERSION)
         self.arrays = arrays
 
-    @property
-    def diagram(self) -> str:
-        """The name of the diagram the run was of."""
-        return str(self.head["diagram"])
-
-    @property
-    def fingerprint(self) -> str:
-        """Its `~diagrams.plan.Plan.fingerprint`."""
-        return str(self.head["fingerprint"])
-
-    @property
-    def mode(self) -> str:
-        """``"interpreted"`` or ``"compiled"``: the simulator that can continue it."""
-        return str(self.head["mode"])
-
-    @property
-    def tick(self) -> int:
-        """The next tick to run (ticks 0..tick-1 are done)."""
-        return int(self.head["tick"])
+    diagram = _of_head("diagram", str, "The name of the diagram the run was of.")
+    fingerprint = _of_head("fingerprint", str, "Its `~diagrams.plan.Plan.fingerprint`.")
+    mode = _of_head("mode", str,
+                    '``"interpreted"`` or ``"compiled"``: the simulator that can continue it.')
+    tick = _of_head("tick", int, "The next tick to run (ticks 0..tick-1 are done).")
 
     @property
     def base(self) -> Fraction:
