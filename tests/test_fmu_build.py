@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 from fmu_fixtures import read_model_description_text, with_model_description
+from helpers.fmi_types import assert_types_refused
 
 from blocks.robot import InverseDynamicsJointController, RobotPlant
 from diagrams.cases.section7.puma560 import puma560
@@ -239,14 +240,7 @@ def test_types_the_plant_has_none_of_are_refused_by_name(puma):
     with FMUBlock(path, period=0.001) as b:
         b.initial_state()
         inst = b._inst
-        for vtype in ("Boolean", "String"):
-            assert list(inst.get_typed(vtype, [], 0, 0.0)) == []
-            with pytest.raises(FMUStatusError,
-                               match=f"fmi2Get{vtype}: this FMU has no {vtype} variables"):
-                inst.get_typed(vtype, [0], 1, 0.0)
-        with pytest.raises(FMUStatusError,
-                           match="fmi2SetBoolean: this FMU has no Boolean variables"):
-            inst.set_typed("Boolean", [0], [True], 0.0)
+        assert_types_refused(inst, ("Boolean", "String"), "Boolean", True)
         for query in (inst.fmu.getStatus, inst.fmu.getIntegerStatus, inst.fmu.getStringStatus):
             with pytest.raises(FMICallException, match=r"status 2 \(discard\)"):
                 query(0)

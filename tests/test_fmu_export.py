@@ -15,13 +15,14 @@ import sys
 
 import numpy as np
 import pytest
+from helpers.fmi_types import assert_types_refused
 from helpers.fmu_diagrams import BASE, pd_controller
 
 from blocks import StateSpace, UnitDelay, ZeroOrderHold
 from diagrams import Diagram, Simulator
 from diagrams.cli import main
 from diagrams.export import export_fmu
-from fmus import FMUBlock, FMUStatusError
+from fmus import FMUBlock
 
 STEP = 0.001
 
@@ -89,15 +90,7 @@ def test_types_the_export_has_none_of_are_refused_by_name(pd_fmu):
     error naming the call and the type."""
     with FMUBlock(pd_fmu, period=STEP) as b:
         b.initial_state()
-        inst = b._inst
-        for vtype in ("Integer", "Boolean", "String"):
-            assert list(inst.get_typed(vtype, [], 0, 0.0)) == []
-            with pytest.raises(FMUStatusError,
-                               match=f"fmi2Get{vtype}: this FMU has no {vtype} variables"):
-                inst.get_typed(vtype, [0], 1, 0.0)
-        with pytest.raises(FMUStatusError,
-                           match="fmi2SetInteger: this FMU has no Integer variables"):
-            inst.set_typed("Integer", [0], [1], 0.0)
+        assert_types_refused(b._inst, ("Integer", "Boolean", "String"), "Integer", 1)
 
 
 def test_command_line_writes_the_same_fmu(pd_fmu, tmp_path, capsys):
