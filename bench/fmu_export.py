@@ -16,13 +16,14 @@ Run: ``python bench/fmu_export.py [--json] [--libcosim-steps N]``.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import tempfile
 import time
 import warnings
 from pathlib import Path
+
+from printout import print_figures
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
@@ -76,11 +77,7 @@ def main() -> None:
             out["libcosim_steps"] = args.libcosim_steps
         except ImportError:
             pass
-    if args.json:
-        print(json.dumps(out, indent=1))
-    else:
-        for k, v in out.items():
-            print(f"{k:18s} {v:.4g}")
+    print_figures(out, args.json, indent=1)
 
 
 if __name__ == "__main__":

@@ -11,7 +11,6 @@ interpreter; pint is not a dependency: put it on PYTHONPATH to measure it.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import re
 import subprocess
@@ -20,6 +19,7 @@ import time
 from typing import Any
 
 import numpy as np
+from printout import print_figures
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -94,11 +94,7 @@ def main() -> None:
                                                                       "units.py")))
     rows["pint_import_and_registry_s"] = _fresh(_PINT)  # None: pint not importable
     rows["load"] = os.getloadavg()[0]
-    if args.json:
-        print(json.dumps(rows))
-    else:
-        for k, v in rows.items():
-            print(f"{k:32s} {v if v is None else round(v, 4)}")
+    print_figures(rows, args.json)
 
 
 if __name__ == "__main__":

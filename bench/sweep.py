@@ -21,7 +21,6 @@ resident memory after each, and the growth per point between the small and the l
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import tempfile
 import time
@@ -29,6 +28,7 @@ import warnings
 from typing import Any
 
 import numpy as np
+from printout import print_figures
 
 
 def section7_spec(points: int, mode: str = "compiled"):
@@ -119,11 +119,7 @@ def main() -> None:
            "per_point_cpu_s_on_workers": round(float(rows.cpu_s.mean()), 3),
            "cores_used": round(float(rows.cpu_s.sum()) / dask_s, 2),
            "load_average_1min": round(os.getloadavg()[0], 2), **memory}
-    if args.json:
-        print(json.dumps(out, indent=1))
-    else:
-        for k, v in out.items():
-            print(f"{k:>34}: {v}")
+    print_figures(out, args.json, indent=1)
 
 
 if __name__ == "__main__":
