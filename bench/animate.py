@@ -34,6 +34,16 @@ def bench(results: Path, fps: float, speed: float, out: Path) -> dict[str, float
             "cpus": os.cpu_count()}
 
 
+def replay_arguments(doc: str) -> argparse.ArgumentParser:
+    """The options of the two replay benches (this one and bench/replay.py): ``--results``,
+    ``--fps`` and ``--json``, described by the first line of ``doc``."""
+    ap = argparse.ArgumentParser(description=doc.split("\n")[0])
+    ap.add_argument("--results", type=Path, default=None)
+    ap.add_argument("--fps", type=float, default=30.0)
+    ap.add_argument("--json", action="store_true")
+    return ap
+
+
 def saved_run(results: Path | None, folder: Path) -> Path:
     """``results``, or (None) the Section 7 case study run now (not timed) and saved in
     ``folder``."""
@@ -45,11 +55,8 @@ def saved_run(results: Path | None, folder: Path) -> Path:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--results", type=Path, default=None)
-    ap.add_argument("--fps", type=float, default=30.0)
+    ap = replay_arguments(__doc__)
     ap.add_argument("--speed", type=float, default=1.0)
-    ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         results = saved_run(args.results, Path(tmp))

@@ -19,14 +19,13 @@ JSON object with those keys. Without ``--results`` the Section 7 case study is r
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import tempfile
 import time
 from pathlib import Path
 
-from animate import saved_run  # bench/animate.py, beside this script
+from animate import replay_arguments, saved_run  # bench/animate.py, beside this script
 
 from diagrams.fig1.animation import load_run
 from diagrams.fig1.replay import page_html, plotly_js
@@ -79,12 +78,9 @@ def browser(page: Path) -> dict[str, float]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--results", type=Path, default=None)
-    ap.add_argument("--fps", type=float, default=30.0)
+    ap = replay_arguments(__doc__)
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--browser", action="store_true")
-    ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         results = saved_run(args.results, Path(tmp))
