@@ -7,10 +7,10 @@ sides alike. Prints, per side, the whole-run wall time and the child's CPU time 
 best of ``--rounds``) and µs per tick, the ratios B/A, the machine load (``os.getloadavg``)
 before and after, and with ``--blocks N`` the µs per firing of each block, the best of N
 instrumented runs per side, alternating too (both timed with this checkout's
-`diagrams.profile.time_blocks`, whose own ~0.2 µs per call is included). On a shared machine
-the best runs and the CPU times are the steadier figures; steadier still, with ``--segment T
---reps N``, the best of N alternating runs of the first T seconds of the case each (short
-runs are more often left alone by the other processes).
+`diagrams.profile.time_blocks`, whose own cost per call is included: docs/performance.md).
+On a shared machine the best runs and the CPU times are the steadier figures; steadier
+still, with ``--segment T --reps N``, the best of N alternating runs of the first T seconds
+of the case each (short runs are more often left alone by the other processes).
 
 To compare with an older commit, make a worktree of it first::
 

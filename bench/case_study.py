@@ -1,12 +1,12 @@
 """Benchmark of the Section 7 case study run (simulation only, no figures).
 
-Prints the whole-run wall time (median of several runs), the ticks, the per-tick cost and the
-cost of each block per firing (measured in a separate, instrumented run: each block's
-``output``/``update``/``derivative`` wrapped with a timer, whose own overhead of ~0.2 µs per
-call is included). With ``--json``: one JSON object with ``wall_s`` (median), ``wall_best_s``,
-``ticks``, ``per_tick_us`` and ``per_block_us`` (block name -> µs per firing, output + update,
-and for continuous blocks the integration-stage calls as well). On a shared machine the best
-run is the steadier figure.
+Prints the whole-run wall time (median of several runs), the ticks, the per-tick cost and
+the cost of each block per firing (measured in a separate, instrumented run: each block's
+``output``/``update``/``derivative`` wrapped with a timer, whose own cost per call is
+included: docs/performance.md). With ``--json``: one JSON object with ``wall_s`` (median),
+``wall_best_s``, ``ticks``, ``per_tick_us`` and ``per_block_us`` (block name -> µs per
+firing, output + update, and for continuous blocks the integration-stage calls as well). On
+a shared machine the best run is the steadier figure.
 
 The compiled mode (`diagrams.compiled.CompiledSimulator`) is timed in the same run, its runs
 alternating with the interpreted ones: ``compiled_wall_s`` (median), ``compiled_wall_best_s``,

@@ -25,8 +25,8 @@ systems only) with that interpreter, in a subprocess of this same run, and repor
 ``drake_cpp_wall_s``, ``compiled_vs_drake_cpp`` (compiled wall / Drake wall; the target is
 <= 1.0) and ``drake_max_abs_dx`` (largest |x| difference: Drake integrates with RK3).
 
-Reference on this machine: Drake's Python LeafSystems take ~66 µs per tick and 10.6 µs per
-extra block; the target is >= 3x faster per tick (<= 22 µs) and < 3 µs per extra block.
+Drake's Python LeafSystems on the same loop, the targets against them and the figures
+measured: docs/performance.md.
 With ``--json`` the only thing on stdout is one JSON object with those keys.
 """
 
