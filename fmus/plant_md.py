@@ -7,7 +7,6 @@ Integer ``substeps``.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from datetime import UTC, datetime
 from xml.etree import ElementTree as ET
 
@@ -39,27 +38,28 @@ def plant_model_description(
     guid: str,
     model_identifier: str,
     *,
-    model_name: str | None = None,
-    description: str = "",
-    q0: Sequence[float] | None = None,
-    qd0: Sequence[float] | None = None,
-    substeps: int = 1,
-    units: dict[str, str] | None = None,
-    step_size: float = 0.0005,
-    stop_time: float = 1.0,
+    model_name: str | None,
+    description: str,
+    q0: np.ndarray,
+    qd0: np.ndarray,
+    substeps: int,
+    units: dict[str, str] | None,
+    step_size: float,
+    stop_time: float,
 ) -> str:
     """The ``modelDescription.xml`` of a plant FMU built by `build_plant_fmu`.
 
     The value-reference layout is the one the C wrapper implements (see its header comment):
     blocks of n Reals for q, qd, tau, der(q), der(qd), q0, qd0, then the Integer substeps.
+    The keyword arguments are `build_plant_fmu`'s (its defaults, its checks: ``q0`` and
+    ``qd0`` are n finite values each).
 
     Returns
     -------
     str
         The XML document (UTF-8 declaration included).
     """
-    q0 = np.zeros(n) if q0 is None else np.asarray(q0, dtype=float).reshape(n)
-    qd0 = np.zeros(n) if qd0 is None else np.asarray(qd0, dtype=float).reshape(n)
+    q0, qd0 = (np.asarray(v, dtype=float).reshape(n) for v in (q0, qd0))
     units = dict(units or {})
     root = ET.Element(
         "fmiModelDescription",
