@@ -20,16 +20,21 @@ from .chain import SerialChain
 __all__ = ["RobotPlant", "InverseDynamicsJointController"]
 
 
-def _set_chain(block: Block, kind: str, chain: Any) -> None:
-    """Check that ``chain`` is a SerialChain and keep it (and its n) on ``block``."""
-    if not isinstance(chain, SerialChain):
-        raise ParameterError(f"{kind}: parameter 'chain' must be a SerialChain, "
-                             f"got {type(chain).__name__}")
-    block.chain = chain
-    block.n = chain.n
+class _ChainBlock(Block):
+    """What the two robot blocks share: a checked `SerialChain` (and its n) and the choice
+    of a C-compiled copy of their CasADi function (``native``)."""
+
+    def __init__(self, chain: Any, *, period: Any, native: bool | None) -> None:
+        super().__init__(period=period)
+        if not isinstance(chain, SerialChain):
+            raise ParameterError(f"{type(self).__name__}: parameter 'chain' must be a "
+                                 f"SerialChain, got {type(chain).__name__}")
+        self.chain = chain
+        self.n = chain.n
+        self.native = native
 
 
-class RobotPlant(Block):
+class RobotPlant(_ChainBlock):
     """The robot: ``d/dt [q, q̇] = [q̇, M(q)⁻¹ (tau − h(q, q̇))]`` (continuous).
 
     Parameters
@@ -64,13 +69,11 @@ class RobotPlant(Block):
         motor_inertia: bool | None = None,
         native: bool | None = None,
     ) -> None:
-        super().__init__(period=None)
-        _set_chain(self, "RobotPlant", chain)
+        super().__init__(chain, period=None, native=native)
         self.q0 = check_vector("RobotPlant", "q0", np.zeros(self.n) if q0 is None else q0,
                                self.n)
         self.qd0 = check_vector("RobotPlant", "qd0", np.zeros(self.n) if qd0 is None else qd0,
                                 self.n)
-        self.native = native
         self._f = CompiledFunction(self._xdot_function(chain, friction, motor_inertia),
                                    jit=self.native)
         self._x, self._u = self._f.args[:2]  # a subclass may add parameter inputs
@@ -104,7 +107,7 @@ class RobotPlant(Block):
         return self._f(x, u.tau)  # the same CasADi function, as expressions
 
 
-class InverseDynamicsJointController(Block):
+class InverseDynamicsJointController(_ChainBlock):
     """Joint controller of Section 7.3 (i): ``q̈_dj = K_dj (q̇_d − q̇)``, ``tau = RNE(q, q̇, q̈_dj)``.
 
     Parameters
@@ -137,11 +140,9 @@ class InverseDynamicsJointController(Block):
         motor_inertia: bool | None = None,
         native: bool | None = None,
     ) -> None:
-        super().__init__(period=period)
-        _set_chain(self, "InverseDynamicsJointController", chain)
+        super().__init__(chain, period=period, native=native)
         self.kd = check_positive("InverseDynamicsJointController", "kd", kd)
         rne = chain.inverse_dynamics_function(friction=friction, motor_inertia=motor_inertia)
-        self.native = native
         qd_d, q, qd = (ca.SX.sym(s, self.n) for s in ("qd_d", "q", "qd"))
         law = ca.Function("joint_control", [qd_d, q, qd], [rne(q, qd, self.kd * (qd_d - qd))])
         self._law = CompiledFunction(law, jit=self.native)  # the control law and RNE, one call
