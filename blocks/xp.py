@@ -19,6 +19,7 @@ what differs is spelled through ``xp`` (`Namespace`).
 from __future__ import annotations
 
 import inspect
+import math
 from collections.abc import Callable
 from typing import Any
 
@@ -56,6 +57,15 @@ class Namespace:
         immutable, so there the value itself.
     const : callable
         A NumPy constant as this namespace's value (itself, or ``ca.DM``).
+    select : callable
+        ``select(cond, a, b)`` for a scalar condition: ``a if cond else b`` (no array made;
+        CasADi: ``ca.if_else``).
+    length : callable
+        The Euclidean length of a vector as a scalar (``math.sqrt(v.dot(v))``,
+        ``ca.sqrt(ca.dot(v, v))``).
+    max_excess : callable
+        ``max_excess(v, limit)``: max_i (|v_i| − limit_i), ``limit`` one number for every
+        element or one per element (NumPy: a float or a list, computed on Python floats).
     """
 
     def __init__(self, name: str, **ops: Callable[..., Any]) -> None:
@@ -67,13 +77,23 @@ class Namespace:
         return f"<array namespace {self.name}>"
 
 
+def _max_excess(v: np.ndarray, limit: float | list[float]) -> float:
+    """max_i (|v_i| - limit_i) on Python floats (for a few elements, several times faster than
+    the array expression; the same number: rounding is monotone)."""
+    vals = v.tolist()
+    if isinstance(limit, float):
+        return max(max(vals), -min(vals)) - limit
+    return max(abs(a) - b for a, b in zip(vals, limit, strict=True))
+
+
 NUMPY = Namespace(
     "numpy", minimum=np.minimum, maximum=np.maximum, where=np.where, sign=np.sign,
     abs=np.abs, sqrt=np.sqrt, sin=np.sin, cos=np.cos, logical_and=np.logical_and,
     logical_or=np.logical_or, not_equal=np.not_equal, as_float=lambda c: c.astype(float),
     dot=np.dot, matmul=np.dot, norm=np.linalg.norm, concat=lambda *v: np.concatenate(v),
     zeros=np.zeros, vector=lambda *v: np.array(v), copy=np.ndarray.copy,
-    const=lambda v: v,
+    const=lambda v: v, select=lambda c, a, b: a if c else b,
+    length=lambda v: math.sqrt(v.dot(v)), max_excess=_max_excess,
 )
 
 CASADI = Namespace(
@@ -84,7 +104,10 @@ CASADI = Namespace(
     vector=lambda *v: ca.vertcat(*v), copy=lambda v: v,
     dot=ca.dot, matmul=lambda a, b: ca.mtimes(ca.DM(a) if isinstance(a, np.ndarray) else a, b),
     norm=ca.norm_2, concat=lambda *v: ca.vertcat(*v), zeros=ca.DM.zeros,
-    const=lambda v: ca.DM(v),
+    const=lambda v: ca.DM(v), select=lambda c, a, b: ca.if_else(c, a, b),
+    length=lambda v: ca.sqrt(ca.dot(v, v)),
+    max_excess=lambda v, lim: ca.mmax(ca.fabs(v) - (ca.DM(lim) if isinstance(
+        lim, (np.ndarray, list)) else lim)),
 )
 
 

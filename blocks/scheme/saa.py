@@ -10,27 +10,46 @@ joint-speed constraints have their own switching signal and filter, and
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
-import casadi as ca
 import numpy as np
 
 from ..core import Block, Input, Output, ParameterError, check_broadcast, check_positive, check_size
+from ..xp import NUMPY, Namespace, symbolic
 
 __all__ = ["WorkspaceSpeedLaw", "JointSpeedLaw"]
 
 _ONE = np.ones(1)
 _ZERO = np.zeros(1)
+_ONE.setflags(write=False)
+_ZERO.setflags(write=False)
 
 
-class WorkspaceSpeedLaw(Block):
+class _SpeedLaw(Block):
+    """What both SAA laws share: u_SA = 0 if σ_SA ≥ 0 else 1 (eq 13), written once for the
+    numeric and the symbolic path (`blocks.xp`); a law gives its σ_SA in `_sigma`."""
+
+    u = Output(1, feedthrough=True, doc="discontinuous signal u_SA (eq 13)")
+    sigma = Output(1, feedthrough=True, doc="σ_SA (each law's own declaration replaces this)")
+
+    def _sigma(self, u: Any, p: Any, xp: Namespace) -> Any:
+        raise NotImplementedError
+
+    def output(self, t: float, x: None, u: Any, xp: Namespace = NUMPY, p: Any = None
+               ) -> tuple[Any, Any]:
+        s = self._sigma(u, p, xp)
+        return xp.select(s >= 0, _ZERO, _ONE), xp.vector(s)
+
+    symbolic_output = symbolic(output)
+
+
+class WorkspaceSpeedLaw(_SpeedLaw):
     """u_SA,W = 0 if σ_SA,W = ‖ṗ_d‖ − ṗ_max ≥ 0 else 1 (eqs 11, 13).
 
     Parameters
     ----------
     pdot_max : float
-        Largest workspace speed ṗ_max, m/s (> 0).
+        Largest workspace speed ṗ_max, m/s (> 0); tunable.
     m : int
         Task coordinates.
     period : float, keyword-only
@@ -38,7 +57,6 @@ class WorkspaceSpeedLaw(Block):
     """
 
     pd_dot = Input("m", doc="desired workspace velocity ṗ_d", unit="m/s")
-    u = Output(1, feedthrough=True, doc="discontinuous signal u_SA,W")
     sigma = Output(1, feedthrough=True, doc="σ_SA,W", unit="m/s")
     tunable = ("pdot_max",)
 
@@ -47,33 +65,25 @@ class WorkspaceSpeedLaw(Block):
         self.pdot_max = check_positive("WorkspaceSpeedLaw", "pdot_max", pdot_max)
         self.m = check_size("WorkspaceSpeedLaw", "m", m)
 
-    def output(self, t: float, x: None, u: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-        v = u[0]
-        s = math.sqrt(v.dot(v)) - self.pdot_max
-        return (_ZERO if s >= 0 else _ONE), np.array([s])
-
-    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> tuple[Any, Any]:
-        s = ca.sqrt(ca.dot(u[0], u[0])) - self.pdot_max
-        return ca.if_else(s >= 0, 0.0, 1.0), s
+    def _sigma(self, u: Any, p: Any, xp: Namespace) -> Any:
+        """σ_SA,W = ‖ṗ_d‖ − ṗ_max (eq 11); ṗ_max the compiled mode's ``p`` when given."""
+        return xp.length(u.pd_dot) - (self.pdot_max if p is None else p.pdot_max)
 
 
-class JointSpeedLaw(Block):
+class JointSpeedLaw(_SpeedLaw):
     """u_SA,J = 0 if max_i σ_SA,Ji = |q̇_d,i| − q̇_max,i ≥ 0 else 1 (eqs 12, 13).
 
     Parameters
     ----------
     qdot_max : float or array_like
-        Largest joint speeds q̇_max (one, or one per joint), rad/s (> 0).
-    n : int
-        Joints.
-    period : float, keyword-only
-        Sample period, s.
+        Largest joint speeds q̇_max (one, or one per joint), rad/s (> 0); tunable.
+    n, period
+        Joints, and the sample period (s, keyword-only).
     """
 
-    qd_d = Input("n", doc="desired joint velocities q̇_d", unit="rad/s")
-    u = Output(1, feedthrough=True, doc="discontinuous signal u_SA,J")
-    sigma = Output(1, feedthrough=True, doc="max_i σ_SA,Ji", unit="rad/s")
     tunable = ("qdot_max",)
+    qd_d = Input("n", doc="desired joint velocities q̇_d", unit="rad/s")
+    sigma = Output(1, feedthrough=True, doc="max_i σ_SA,Ji", unit="rad/s")
 
     def __init__(self, qdot_max: Any, n: int = 5, *, period: Any) -> None:
         super().__init__(period=period)
@@ -82,30 +92,18 @@ class JointSpeedLaw(Block):
         if not (q > 0).all():
             raise ParameterError(f"JointSpeedLaw: 'qdot_max' must be > 0, got {qdot_max!r}")
         self.qdot_max = q
-        self._limits()
 
-    def _limits(self) -> tuple[list[float], float | None]:
-        """``qdot_max`` as a list, and its value when uniform (else None); recomputed when
-        ``qdot_max`` has been assigned a new array (a tunable parameter)."""
+    def _limits(self) -> float | list[float]:
+        """``qdot_max`` as `blocks.xp`'s NumPy ``max_excess`` takes it fastest: one float when
+        every joint has the same limit (Section 7.3 v), else a list; remade when ``qdot_max``
+        has been assigned another array (a tunable parameter)."""
         if getattr(self, "_limits_of", None) is not self.qdot_max:
             q = self.qdot_max
-            self._cached = (q.tolist(), float(q[0]) if (q == q[0]).all() else None)
+            self._cached = float(q[0]) if (q == q[0]).all() else q.tolist()
             self._limits_of = q
         return self._cached
 
-    def output(self, t: float, x: None, u: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-        v = u[0].tolist()
-        qmax, uniform = self._limits()
-        if uniform is not None:  # one limit for every joint (Section 7.3 v)
-            s = max(max(v), -min(v)) - uniform
-        else:
-            s = max(abs(a) - b for a, b in zip(v, qmax, strict=True))
-        return (_ZERO if s >= 0 else _ONE), np.array([s])
-
-    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> tuple[Any, Any]:
-        v, q = u[0], self.qdot_max
-        if not isinstance(q, (ca.SX, ca.MX)) and self._limits()[1] is not None:
-            s = ca.fmax(ca.mmax(v), -ca.mmin(v)) - self._limits()[1]
-        else:  # max_i (|v_i| - q_i): the same number as max_i |v_i| - q when uniform
-            s = ca.mmax(ca.fabs(v) - (q if isinstance(q, (ca.SX, ca.MX)) else ca.DM(q)))
-        return ca.if_else(s >= 0, 0.0, 1.0), s
+    def _sigma(self, u: Any, p: Any, xp: Namespace) -> Any:
+        """max_i σ_SA,Ji = max_i (|q̇_d,i| − q̇_max,i) (eq 12); q̇_max the compiled mode's ``p``
+        when given."""
+        return xp.max_excess(u.qd_d, self._limits() if p is None else p.qdot_max)
