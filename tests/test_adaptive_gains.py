@@ -35,7 +35,7 @@ def test_gain_rises_at_once_decays_filtered_and_holds_without_a_bound():
 def test_law_applies_the_adaptive_amplitude_and_keeps_it_as_state():
     lw = law()
     p, pd, z = np.array([0.78, 0.06, 0.0]), np.array([0.0, 1.0, 0.0]), np.zeros(3)
-    u_in = [p, pd, p, pd, z]
+    u_in = lw.input_tuple(p, pd, p, pd, z)
     x = lw.initial_state()
     u, phi, bound, trans, gain, exact, feasible = lw.output(0.0, x, u_in)
     assert feasible[0] == 1 and 0 < exact[0] <= bound[0] + 1e-12

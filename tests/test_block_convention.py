@@ -103,9 +103,9 @@ def test_nullspace_pure_and_same_basis_for_a_held_q():
     J0 = np.array([[1.0, 0, 0, 0, 0], [0, 1.0, 0, 0, 0], [0, 0, 1.0, 0, 0]])
     ns = NullSpace(lambda q: J0 + q[0] * np.eye(3, 5, 2), 5, 3, period=0.001)
     q = np.array([0.1, 0.0, 0.0, 0.0, 0.0])
-    jp, B = _pure(ns, None, [q])
+    jp, B = _pure(ns, None, ns.input_tuple(q))
     x = ns.update(0.0, None, ns.input_tuple(q))
-    jp2, B2 = _pure(ns, x, [q.copy()])
+    jp2, B2 = _pure(ns, x, ns.input_tuple(q.copy()))
     assert np.array_equal(jp, jp2) and np.array_equal(B, B2)
     assert np.abs((J0 + 0.1 * np.eye(3, 5, 2)) @ B[:, :2]).max() < 1e-12
 
@@ -118,12 +118,12 @@ def test_rrs_law_pure():
     q = ca.SX.sym("q", 2)
     cset = ConstraintSet([Constraint("c", q[0] - 0.5, q, 1.0)], q, name="c1")
     law = RRSSwitchingLaw(cset, 2.0, 50.0, m=1, check_bound=False, period=0.001)
-    u = [np.array([0.6, 0.0]), np.zeros(2), np.eye(2), np.zeros((2, 1)), np.zeros(1),
-         np.zeros(2)]
+    u = law.input_tuple(np.array([0.6, 0.0]), np.zeros(2), np.eye(2), np.zeros((2, 1)),
+                        np.zeros(1), np.zeros(2))
     x0 = law.initial_state()
     y = _pure(law, x0, u)
     x = law.update(0.0, x0, u)
-    y2 = _pure(law, x, [a.copy() for a in u])
+    y2 = _pure(law, x, law.input_tuple(*(a.copy() for a in u)))
     assert all(np.array_equal(a, b) for a, b in zip(y, y2, strict=True))
     assert np.array_equal(y[0], [-2.0, 0.0]) and y[1][0] > 0  # active: u = -k A / ||k||
 

@@ -162,17 +162,18 @@ def _adaptive_symbolic_equals_numeric(adaptive, flat, res, law, picked):
     f2 = check_traceable(adaptive)
     for i in picked:
         t = i * float(res.base)
-        ins, arrays = _inputs(flat, res, law, t), _inputs(flat, res, law, t, ravel=False)
+        ins = _inputs(flat, res, law, t)
+        arrays = adaptive.input_tuple(*_inputs(flat, res, law, t, ravel=False))
         for x in (np.array([0.3 * adaptive.amplitude]), np.array([3.0 * adaptive.amplitude])):
             # the numeric RRS state also holds the last sensor sample: (held, gain)
-            xs = (None, x) if law == "rrs.law" else x
+            xs = adaptive.X(None, x) if law == "rrs.law" else x
             want = adaptive.output(t, xs, arrays)
             got = f2["output"].call([t, x, *ins])
             for w, g in zip(want, got, strict=True):
                 w = np.asarray(w, float).ravel()
                 assert np.abs(np.asarray(g).ravel() - w).max() <= 1e-12 * max(1.0, np.abs(w).max())
             nxt = adaptive.update(t, xs, arrays)
-            nxt = nxt[1] if law == "rrs.law" else nxt
+            nxt = nxt.gain if law == "rrs.law" else nxt
             assert np.asarray(f2["update"].call([t, x, *ins])[0]).ravel() == pytest.approx(
                 np.asarray(nxt).ravel(), rel=1e-12)
 

@@ -57,13 +57,7 @@ class PCASwitchingLaw(BoundReporting, Block):
     p_ref_ddot = Input("m", doc="p̈_ref", unit="m/s²")
     u = Output("m", feedthrough=True, doc="discontinuous signal u_PC")
     phi = Output("N", feedthrough=True, doc="φ_PC,i (eq 17), active when >= 0", unit="m")
-    bound = Output(1, feedthrough=True, doc="lower bound on ||u_SMp|| (0: none active)")
-    transversal = Output(1, feedthrough=True, doc="1 if the transversality condition holds")
-    gain = Output(1, feedthrough=True, doc="the amplitude ||u_SMp|| applied at this tick")
-    exact_bound = Output(1, feedthrough=True, doc="least amplitude that holds the active "
-                         "constraints (blocks.constraints.exact; 0: none active or none holds)")
-    exact_feasible = Output(1, feedthrough=True, doc="0 where no amplitude holds them; -1 "
-                            "where the compiled mode cannot tell (exact.UNAVAILABLE)")
+    # bound, transversal, gain (||u_SMp||), exact_bound, exact_feasible: BoundReporting's
     gain_name = "u_PC+"
     bound_check = PCBoundCheck
 
@@ -79,31 +73,35 @@ class PCASwitchingLaw(BoundReporting, Block):
         """Only an adaptive gain has a state to advance (the previous applied amplitude)."""
         return self.adaptive is not None
 
-    def _law(self, x: Any, u: list[np.ndarray]) -> tuple[np.ndarray, ...]:
-        p_star, p_star_dot = u[0], u[1]
-        sigma, grad, phi, active, k = self.cset.evaluate(p_star, p_star_dot)
+    # a twin: the bounds are (eigenvalues and HiGHS numerically, closed forms and a simplex
+    # symbolically, blocks.constraints), and the numeric law skips them in Python where
+    # nothing is active; the action and the gain are one source (blocks.scheme.switching)
+    def _law(self, x: Any, u: Any) -> tuple[np.ndarray, ...]:
+        sigma, grad, phi, active, k = self.cset.evaluate(u.p_star, u.p_star_dot)
         phi = phi.copy()
         if max(phi.tolist()) < 0.0:  # nothing active (eq 20); cheaper than active.any()
             return (self._u0, phi, self._zero, self._one, self._gain(x, 0.0), self._zero,
                     self._one)
         if not self.check_bound:
-            return (normalised_action(k, self.amplitude), phi, self._zero, self._one,
-                    self._fixed_gain, self._zero, self._one)
-        bound, trans, gain, exact, feasible = self._bound_outputs(
-            self._bound(u[2], u[3], u[4], p_star, p_star_dot), x)
-        return normalised_action(k, float(gain[0])), phi, bound, trans, gain, exact, feasible
+            return (normalised_action(k, self.amplitude, self._u0), phi, self._zero,
+                    self._one, self._fixed_gain, self._zero, self._one)
+        bound, trans, gain, exact, feasible = self._bound_outputs(self._bound(
+            u.p_ref, u.p_ref_dot, u.p_ref_ddot, u.p_star, u.p_star_dot), x)
+        return (normalised_action(k, float(gain[0]), self._u0), phi, bound, trans, gain, exact,
+                feasible)
 
-    def _symbolic_terms(self, u: list[Any]) -> tuple[Any, ...]:
+    def _symbolic_terms(self, u: Any) -> tuple[Any, ...]:
         """(k, φ, amplitude bound, transversal, exact bound, feasible) in CasADi."""
-        _, _, phi, active, k = self.cset.symbolic_evaluate(u[0], u[1])  # the numeric path's
+        _, _, phi, active, k = self.cset.symbolic_evaluate(u.p_star, u.p_star_dot)
         if not self.check_bound:
             return k, phi, 0.0, 1.0, 0.0, 1.0
-        return (k, phi, *self._symbolic_bounds(active, u[:5], self._symbolic_bound_terms))
+        return (k, phi, *self._symbolic_bounds(active, u, self._symbolic_bound_terms))
 
-    def _symbolic_bound_terms(self, *u: Any) -> tuple[Any, ...]:
+    def _symbolic_bound_terms(self, u: Any) -> tuple[Any, ...]:
         """(amplitude bound, transversal, exact bound, feasible) of eqs (22)-(23) and the
-        exact bound, from the law's first five inputs."""
-        D, gram, active = self._bound.symbolic_terms(u[0], u[1], u[2], u[3], u[4])
+        exact bound, from the law's inputs."""
+        D, gram, active = self._bound.symbolic_terms(u.p_star, u.p_star_dot, u.p_ref,
+                                                     u.p_ref_dot, u.p_ref_ddot)
         bound, trans = symbolic_paper(D, gram, active, self.cset.n, self._bound.grad_tol,
                                       self._bound.rtol)
         exact, feasible = symbolic_exact(D, gram, active, self._bound.grad_tol)

@@ -28,7 +28,9 @@ from ..core import (
     check_size,
     same_values,
 )
+from ..named import State
 from ..robot.redundancy import NullSpaceBasis, svd_null_basis
+from ..xp import NUMPY, Namespace, symbolic
 from .switching import AdaptiveGain, BoundReporting, normalised_action
 
 __all__ = ["NullSpace", "RRSSwitchingLaw", "RedundancyResolution"]
@@ -81,16 +83,16 @@ class NullSpace(Block):
         jp, B = self._nsb.basis(self.jacobian(q), previous, q)
         return held(q), jp.copy(), B.copy()  # own arrays: the solver's buffers are reused
 
-    def output(self, t: float, x: _Basis | None, u: list[np.ndarray]
-               ) -> tuple[np.ndarray, np.ndarray]:
-        _, jp, B = self._basis(x, u[0])
+    def output(self, t: float, x: _Basis | None, u: Any) -> tuple[np.ndarray, np.ndarray]:
+        _, jp, B = self._basis(x, u.q)
         return jp, B
 
-    def update(self, t: float, x: _Basis | None, u: list[np.ndarray]) -> _Basis:
-        return self._basis(x, u[0])
+    def update(self, t: float, x: _Basis | None, u: Any) -> _Basis:
+        return self._basis(x, u.q)
 
-
-    # symbolic form: the state is the previous basis (n, n - m), row by row. The numeric
+    # a twin: the numeric state keeps (q, J†, B) while the sensor holds q (a Python comparison
+    # CasADi cannot trace); the symbolic one is the previous basis (n, n - m), row by row
+    # (tests/test_one_source_scheme.py checks they agree). The numeric
     # first tick tracks from the SVD basis of J(q_0); so does the symbolic one, from the
     # tick-0 input. Not in the symbolic form: the near-singularity warning, and the restart
     # from the SVD when null(J) turns by ~90 degrees within one tick.
@@ -112,12 +114,12 @@ class NullSpace(Block):
         pinv, Bk, _ = self._nsb.symbolic_step(J, ca.reshape(x, k, self.n).T)
         return pinv, Bk
 
-    def symbolic_output(self, t: Any, x: Any, u: list[Any]) -> tuple[Any, Any]:
-        pinv, Bk = self._symbolic_step(x, u[0])
+    def symbolic_output(self, t: Any, x: Any, u: Any) -> tuple[Any, Any]:
+        pinv, Bk = self._symbolic_step(x, u.q)
         return pinv, ca.horzcat(Bk, ca.DM.zeros(self.n, self.m))
 
-    def symbolic_update(self, t: Any, x: Any, u: list[Any]) -> Any:
-        return ca.reshape(self._symbolic_step(x, u[0])[1].T, -1, 1)
+    def symbolic_update(self, t: Any, x: Any, u: Any) -> Any:
+        return ca.reshape(self._symbolic_step(x, u.q)[1].T, -1, 1)
 
 
 class RRSSwitchingLaw(BoundReporting, Block):
@@ -159,13 +161,7 @@ class RRSSwitchingLaw(BoundReporting, Block):
     b_c = Input("n", doc="classical performance vector, for the bound (eq 31)")
     u = Output("n", feedthrough=True, doc="discontinuous signal u_RR")
     phi = Output("N", feedthrough=True, doc="φ_RR,i (eq 25), active when >= 0")
-    bound = Output(1, feedthrough=True, doc="lower bound on ||u_SMb|| (0: none active)")
-    transversal = Output(1, feedthrough=True, doc="1 if the transversality condition holds")
-    gain = Output(1, feedthrough=True, doc="the amplitude ||u_SMb|| applied at this tick")
-    exact_bound = Output(1, feedthrough=True, doc="least amplitude that holds the active "
-                         "constraints (blocks.constraints.exact; 0: none active or none holds)")
-    exact_feasible = Output(1, feedthrough=True, doc="0 where no amplitude holds them; -1 "
-                            "where the compiled mode cannot tell (exact.UNAVAILABLE)")
+    # bound, transversal, gain (||u_SMb||), exact_bound, exact_feasible: BoundReporting's
     gain_name = "u_RR+"
     bound_check = RRBoundCheck
 
@@ -176,17 +172,28 @@ class RRSSwitchingLaw(BoundReporting, Block):
         self._init_law(constraints, amplitude, alpha, check_bound, adaptive, check)
         self.n, self.m = self.cset.n, check_size("RRSSwitchingLaw", "m", m)
 
-    def initial_state(self) -> tuple[Any, Any]:
-        return None, super().initial_state()  # no sensor sample yet; the gain's state
+    #: The numeric state: the held sensor sample with what it gives, and the gain's state.
+    X = State("held", "gain")
 
+    def initial_state(self) -> Any:
+        return self.X(None, super().initial_state())  # no sensor sample yet; the gain's state
+
+    # a twin: the numeric law keeps its evaluation while the sensor holds (q, q̇, B) (a Python
+    # comparison CasADi cannot trace) and skips the bounds where nothing is active; the
+    # bounds are twins (blocks.constraints); the action and the gain are one source
+    # (blocks.scheme.switching). tests/test_one_source_scheme.py checks the two agree.
     def symbolic_state(self) -> np.ndarray | None:
         """The symbolic form evaluates every tick: its state is the gain's alone."""
         g = super().initial_state()
         return None if g is None else np.asarray(g, dtype=float).ravel()
 
-    def _held(self, h: tuple[Any, ...] | None, u: list[np.ndarray]) -> tuple[Any, ...]:
+    def symbolic_state_from(self, x: Any) -> np.ndarray | None:
+        """A numeric state as the symbolic one: the gain's part (None without one)."""
+        return None if x.gain is None else np.asarray(x.gain, float).ravel()
+
+    def _held(self, h: tuple[Any, ...] | None, u: Any) -> tuple[Any, ...]:
         """(q, q̇, B, action, φ, any active, Bᵀk): ``h`` when it holds these very inputs."""
-        q, qd, B = u[0], u[1], u[2]
+        q, qd, B = u.q, u.qd, u.B
         if h is not None and same_values(h[0], q) and same_values(h[1], qd) and same_values(
                 h[2], B):
             if h[0] is q and h[1] is qd and h[2] is B:
@@ -195,20 +202,19 @@ class RRSSwitchingLaw(BoundReporting, Block):
         _, _, phi, active, k = self.cset.evaluate(q, qd)
         any_active = bool(active.any())
         k = B.T.dot(k) if any_active else None
-        action = normalised_action(k, self.amplitude) if any_active else self._u0
+        action = normalised_action(k, self.amplitude, self._u0) if any_active else self._u0
         return held(q), held(qd), held(B), action, phi.copy(), any_active, k
 
-    def update(self, t: float, x: tuple[Any, Any], u: list[np.ndarray]) -> tuple[Any, Any]:
-        h = self._held(x[0], u)
+    def update(self, t: float, x: Any, u: Any) -> Any:
+        h = self._held(x.held, u)
         if self.adaptive is None:
-            return x if h is x[0] else (h, x[1])
-        return h, self._from_held(h, x[1], u)[4]
+            return x if h is x.held else self.X(h, x.gain)
+        return self.X(h, self._from_held(h, x.gain, u)[4])
 
-    def _law(self, x: tuple[Any, Any], u: list[np.ndarray]) -> tuple[np.ndarray, ...]:
-        return self._from_held(self._held(x[0], u), x[1], u)
+    def _law(self, x: Any, u: Any) -> tuple[np.ndarray, ...]:
+        return self._from_held(self._held(x.held, u), x.gain, u)
 
-    def _from_held(self, h: tuple[Any, ...], x: Any, u: list[np.ndarray]
-                   ) -> tuple[np.ndarray, ...]:
+    def _from_held(self, h: tuple[Any, ...], x: Any, u: Any) -> tuple[np.ndarray, ...]:
         """The outputs from the held evaluation ``h`` and the gain state ``x``."""
         q, qd, B, action, phi, any_active, k = h
         if not any_active:
@@ -216,28 +222,25 @@ class RRSSwitchingLaw(BoundReporting, Block):
         if not self.check_bound:
             return action, phi, self._zero, self._one, self._fixed_gain, self._zero, self._one
         bound, trans, gain, exact, feasible = self._bound_outputs(
-            self._bound(q, qd, B, u[3].dot(u[4]), u[5]), x)
-        return self._scaled(action, k, gain), phi, bound, trans, gain, exact, feasible
+            self._bound(q, qd, B, u.jpinv.dot(u.pd_dot), u.b_c), x)
+        # the action recomputed with the applied amplitude, not the held one: `set_amplitude`
+        # may change the amplitude within a sensor hold (e.g. after a snapshot's restart)
+        return (normalised_action(k, float(gain[0]), self._u0), phi, bound, trans, gain, exact,
+                feasible)
 
-    def _scaled(self, action: np.ndarray, k: np.ndarray, gain: np.ndarray) -> np.ndarray:
-        """The action with the applied amplitude, recomputed (not the held one: `set_amplitude`
-        may change the amplitude within a sensor hold, e.g. after a snapshot's restart)."""
-        return normalised_action(k, float(gain[0]))
-
-    def _symbolic_terms(self, u: list[Any]) -> tuple[Any, ...]:
+    def _symbolic_terms(self, u: Any) -> tuple[Any, ...]:
         """(B^T k, φ, amplitude bound, transversal, exact bound, feasible) in CasADi."""
-        B = u[2]  # a matrix port arrives as the matrix
-        _, _, phi, active, k = self.cset.symbolic_evaluate(u[0], u[1])  # the numeric path's
+        _, _, phi, active, k = self.cset.symbolic_evaluate(u.q, u.qd)  # the numeric path's
         if not self.check_bound:
-            return ca.mtimes(B.T, k), phi, 0.0, 1.0, 0.0, 1.0
-        return (ca.mtimes(B.T, k), phi,
-                *self._symbolic_bounds(active, u[:6], self._symbolic_bound_terms))
+            return ca.mtimes(u.B.T, k), phi, 0.0, 1.0, 0.0, 1.0
+        return (ca.mtimes(u.B.T, k), phi,
+                *self._symbolic_bounds(active, u, self._symbolic_bound_terms))
 
-    def _symbolic_bound_terms(self, *u: Any) -> tuple[Any, ...]:
+    def _symbolic_bound_terms(self, u: Any) -> tuple[Any, ...]:
         """(amplitude bound, transversal, exact bound, feasible) of eqs (30)-(31) and the
-        exact bound, from the law's first six inputs."""
-        B, jpinv = u[2], u[3]  # matrix ports arrive as matrices
-        F, gram, active = self._bound.symbolic_terms(u[0], u[1], B, ca.mtimes(jpinv, u[4]), u[5])
+        exact bound, from the law's inputs."""
+        F, gram, active = self._bound.symbolic_terms(u.q, u.qd, u.B, ca.mtimes(u.jpinv, u.pd_dot),
+                                                     u.b_c)
         # rank B <= n - m (its columns beyond the degrees of redundancy are zero): with more
         # active constraints the projected Gram matrix is singular, and the numeric
         # eigenvalue test (eig_min <= rtol eig_max, rtol >> roundoff) always fails there
@@ -261,9 +264,7 @@ class RedundancyResolution(Block):
         self.n = check_size("RedundancyResolution", "n", n)
         self.m = check_size("RedundancyResolution", "m", m)
 
-    def output(self, t: float, x: None, u: list[np.ndarray]) -> np.ndarray:
-        return u[2].dot(u[0]) + u[3].dot(u[1])
+    def output(self, t: float, x: None, u: Any, xp: Namespace = NUMPY) -> Any:
+        return xp.matmul(u.jpinv, u.pd_dot) + xp.matmul(u.B, u.b)
 
-    def symbolic_output(self, t: Any, x: None, u: list[Any]) -> Any:
-        jpinv, B = u[2], u[3]  # matrix ports arrive as matrices
-        return ca.mtimes(jpinv, u[0]) + ca.mtimes(B, u[1])
+    symbolic_output = symbolic(output)

@@ -45,7 +45,9 @@ import numpy as np
 from ..constraints.exact_lp import LP_MAX_H
 from ..constraints.monitor import BoundMonitor, BoundWarning
 from ..csplit import RARE_SUFFIX
+from ..ports import Output
 from ..symbolic import only_where
+from ..xp import CASADI, NUMPY, Namespace
 
 #: ||k|| at or below which the action is switched off (pseudo-code lines 5-6).
 K_TOL = 1e-6
@@ -56,18 +58,11 @@ _UNAVAILABLE = ("exact bound unavailable (compiled mode: more than "
 BOUNDS = ("paper", "exact")
 
 
-def normalised_action(k: np.ndarray, amplitude: float) -> np.ndarray:
-    """u = -k A / ||k|| (eqs 20, 28 in the pseudo-code's fixed-amplitude form); 0 if ||k|| small."""
-    nk = float(np.sqrt(k.dot(k)))
-    if nk <= K_TOL:
-        return np.zeros(k.shape)
-    return k * (-amplitude / nk)
-
-
-def symbolic_action(k: Any, amplitude: Any) -> Any:
-    """`normalised_action` as a CasADi expression."""
-    nk = ca.sqrt(ca.dot(k, k))
-    return ca.if_else(nk <= K_TOL, ca.DM.zeros(k.numel()), k * (-amplitude / nk))
+def normalised_action(k: Any, amplitude: Any, zero: np.ndarray, xp: Namespace = NUMPY) -> Any:
+    """u = -k A / ||k|| (eqs 20, 28 in the pseudo-code's fixed-amplitude form); ``zero`` (the
+    law's zero vector) if ||k|| <= `K_TOL`. One source for both paths (`blocks.xp`)."""
+    nk = xp.length(k)
+    return xp.select(nk <= K_TOL, zero, k * (-amplitude / xp.select(nk <= K_TOL, 1.0, nk)))
 
 
 @dataclass(frozen=True)
@@ -128,6 +123,17 @@ class BoundReporting:
     attribute ``gain_name`` ("u_PC+" or "u_RR+").
     """
 
+    # the outputs both laws declare (u and φ first, each law's own declaration replacing
+    # these two in place: the ports keep this order)
+    u = Output("n", feedthrough=True, doc="discontinuous signal")
+    phi = Output("N", feedthrough=True, doc="φ_i, active when >= 0")
+    bound = Output(1, feedthrough=True, doc="lower bound on the amplitude (0: none active)")
+    transversal = Output(1, feedthrough=True, doc="1 if the transversality condition holds")
+    gain = Output(1, feedthrough=True, doc="the amplitude applied at this tick")
+    exact_bound = Output(1, feedthrough=True, doc="least amplitude that holds the active "
+                         "constraints (blocks.constraints.exact; 0: none active or none holds)")
+    exact_feasible = Output(1, feedthrough=True, doc="0 where no amplitude holds them; -1 "
+                            "where the compiled mode cannot tell (exact.UNAVAILABLE)")
     gain_name = "u+"
     bound_check: type = type(None)  # PCBoundCheck or RRBoundCheck
     #: The fixed amplitude may change between runs (`set_amplitude`) without a rebuild: the
@@ -137,6 +143,10 @@ class BoundReporting:
     #: the u+ bounds only at ticks where a constraint is active (`_symbolic_bounds`), as the
     #: numeric law does.
     symbolic_branches = True
+    #: Where more constraints are active than the compiled closed forms of eqs (22)/(30)
+    #: cover (docs/compiled.md), the symbolic ``bound`` is inf; the numeric law computes it.
+    symbolic_limits = {"bound": "more active constraints than the compiled u+ bound's closed "
+                                "forms"}
 
     def _init_law(self, constraints: Any, amplitude: float, alpha: float,
                   check_bound: bool, adaptive: AdaptiveGain | None = None,
@@ -219,38 +229,48 @@ class BoundReporting:
     def _symbolic_terms(self, u: list[Any]) -> tuple[Any, ...]:
         raise NotImplementedError
 
-    def _symbolic_bounds(self, active: Any, u: list[Any], bounds: Any) -> list[Any]:
-        """[amplitude bound, transversal, exact bound, feasible]: ``bounds(*u)`` (SX in, four
-        scalars out) where a constraint is active, else (0, 1, 0, 1) without evaluating it
-        (`blocks.symbolic.only_where`), as the numeric law returns when none is."""
+    def _symbolic_bounds(self, active: Any, u: Any, bounds: Any) -> list[Any]:
+        """[amplitude bound, transversal, exact bound, feasible]: ``bounds(u)`` (the law's
+        named inputs as SX, four scalars out) where a constraint is active, else (0, 1, 0, 1)
+        without evaluating it (`blocks.symbolic.only_where`), as the numeric law returns when
+        none is."""
         sym = [ca.SX.sym(f"u{i}", v.sparsity()) for i, v in enumerate(u)]
         fn = ca.Function(f"{self.gain_name[2:4].lower()}_bounds{RARE_SUFFIX}", sym,
-                         list(bounds(*sym)))  # *_rare: compiled at -O1 (blocks.csplit)
-        return only_where(ca.sum1(active) > 0.5, fn, u, (0.0, 1.0, 0.0, 1.0))
+                         list(bounds(type(u)(*sym))))  # *_rare: compiled at -O1 (blocks.csplit)
+        return only_where(ca.sum1(active) > 0.5, fn, list(u), (0.0, 1.0, 0.0, 1.0))
 
-    def symbolic_output(self, t: Any, x: Any, u: list[Any]) -> tuple[Any, ...]:
-        """The outputs of `output` as CasADi expressions."""
+    def symbolic_output(self, t: Any, x: Any, u: Any, p: Any = None) -> tuple[Any, ...]:
+        """The outputs of `output` as CasADi expressions; ``p``: the compiled mode's tunable
+        ``amplitude`` (`blocks.symbolic.parameter_tuple`), else the block's own."""
+        amplitude = self.amplitude if p is None else p.amplitude
         k, phi, bound, trans, exact, feas = self._symbolic_terms(u)
-        gain = self._symbolic_gain(x, *((exact, feas) if self._follows_exact else (bound, trans)))
-        return symbolic_action(k, gain), phi, bound, trans, gain, exact, feas
+        bound_followed, defined = (exact, feas) if self._follows_exact else (bound, trans)
+        gain = self._applied_gain(None if x is None else x[0], bound_followed, defined > 0.5,
+                                  amplitude, CASADI)
+        return (normalised_action(k, gain, self._u0, CASADI), phi, bound, trans, gain, exact,
+                feas)
 
-    def symbolic_update(self, t: Any, x: Any, u: list[Any]) -> Any:
-        return x if self.adaptive is None else self.symbolic_output(t, x, u)[4]
+    def symbolic_update(self, t: Any, x: Any, u: Any, p: Any = None) -> Any:
+        return x if self.adaptive is None else self.symbolic_output(t, x, u, p)[4]
 
     @property
     def _follows_exact(self) -> bool:
         return self.adaptive is not None and self.adaptive.follow == "exact"
 
-    def _symbolic_gain(self, x: Any, bound: Any, defined: Any) -> Any:
+    def _applied_gain(self, prev: Any, bound: Any, defined: Any, fixed: Any,
+                      xp: Namespace = NUMPY) -> Any:
+        """The amplitude applied at this tick (module docstring), one source for both paths:
+        ``fixed`` without an adaptive gain or where the bound followed is not ``defined``;
+        ``prev`` the previous applied amplitude (the state)."""
         a = self.adaptive
         if a is None:
-            return self.amplitude
+            return fixed
         target = (1.0 + a.margin) * bound
-        filtered = self._decay * x[0] + (1.0 - self._decay) * target
-        gain = ca.fmax(ca.fmax(a.floor, target), filtered)
+        filtered = self._decay * prev + (1.0 - self._decay) * target
+        gain = xp.maximum(xp.maximum(a.floor, target), filtered)
         if a.ceiling is not None:
-            gain = ca.fmin(gain, a.ceiling)
-        return ca.if_else(defined > 0.5, gain, self.amplitude)  # as `_gain`
+            gain = xp.minimum(gain, a.ceiling)
+        return xp.select(defined, xp.vector(gain), fixed)
 
     def _bound_outputs(self, res: Any, x: Any) -> tuple[np.ndarray, ...]:
         """(bound, transversal, gain, exact, feasible) of an active tick's `BoundResult`."""
@@ -264,18 +284,13 @@ class BoundReporting:
                                              self._zero, self._one if feasible else self._zero)
 
     def _gain(self, x: np.ndarray | None, amplitude_bound: float | None) -> np.ndarray:
-        """The amplitude applied at this tick (module docstring); ``None``: bound undefined
-        (transversality fails), 0.0: nothing active."""
-        a = self.adaptive
-        if a is None:
+        """The amplitude applied at this tick (numeric, `_applied_gain`); ``None``: bound
+        undefined (transversality fails), 0.0: nothing active."""
+        if self.adaptive is None:
             return self._fixed_gain
-        prev = float(x[0])
-        if amplitude_bound is None:
-            return self._fixed_gain
-        target = (1.0 + a.margin) * amplitude_bound
-        filtered = self._decay * prev + (1.0 - self._decay) * target
-        gain = max(a.floor, target, filtered)
-        return np.array([gain if a.ceiling is None else min(gain, a.ceiling)])
+        defined = amplitude_bound is not None
+        return self._applied_gain(float(x[0]), amplitude_bound if defined else 0.0, defined,
+                                  self._fixed_gain)
 
     def _monitor(self, logs: dict[str, tuple[np.ndarray, np.ndarray]], exact: bool = False,
                  unavailable: bool = False) -> BoundMonitor:
