@@ -173,6 +173,11 @@ class Block:
     #: Why the symbolic output can be non-finite (a `LookupTable` query out of range, which the
     #: numeric block refuses); the compiled runner checks such outputs, logged or not.
     symbolic_failure: str | None = None
+    #: Outputs whose symbolic form can be non-finite where the numeric form is finite (beyond
+    #: closed forms the symbolic form has), by port name: why. The compiled run's
+    #: `NonFiniteValueError` then carries the reason (``symbolic_limit``): an interpreted
+    #: run gets past that stop.
+    symbolic_limits: ClassVar[dict[str, str]] = {}
 
     def symbolic_state(self) -> np.ndarray | None:
         """The initial state as one flat float vector for the symbolic form (a named state

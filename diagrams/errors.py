@@ -118,7 +118,20 @@ class SimulationError(RuntimeError):
 
 
 class NonFiniteValueError(SimulationError):
-    """A NaN or infinity appeared in a logged output or a continuous state."""
+    """A NaN or infinity appeared in a logged output or a continuous state.
+
+    Attributes
+    ----------
+    port : str or None
+        The output that was not finite, ``"block.port"`` (None: a state, or not known).
+    symbolic_limit : str or None
+        Compiled mode: why this output can be non-finite in the block's symbolic form where
+        its numeric form is finite (the block's `blocks.core.Block.symbolic_limits`), so the
+        interpreted simulator gets past this stop; None otherwise.
+    """
+
+    port: str | None = None
+    symbolic_limit: str | None = None
 
 
 class OutputShapeError(SimulationError):

@@ -166,17 +166,18 @@ def test_a_compiled_variant_stopped_by_a_non_finite_bound_runs_again_interpreted
     """auto mode: more active constraints than the compiled u+ bound's closed forms stop a
     compiled run (adaptive-exact on the Panda); the variant then runs interpreted and says so.
     A forced mode, or another non-finite output, is raised."""
+    from blocks.scheme.rrs import RRSSwitchingLaw
     from diagrams.cases.section7 import comparison
     from diagrams.compiled import choose
+    from diagrams.compiled.run import non_finite_output
     from diagrams.errors import NonFiniteValueError
 
     class Stops:
         def __init__(self, what: str) -> None:
             self.what = what
 
-        def run(self, *args, **kwargs):
-            raise NonFiniteValueError(f"non-finite value in output '{self.what}' of block "
-                                      "'rrs.law' at t=0.1 s (compiled mode)", "rrs.law", 0.1)
+        def run(self, *args, **kwargs):  # the compiled engine's error, for the real law
+            raise non_finite_output(RRSSwitchingLaw, "rrs.law", self.what, 0.1)
 
     build, analyse = comparison()
     for what, mode, falls_back in (("rrs.law.bound", "auto", True),

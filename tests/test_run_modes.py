@@ -14,7 +14,7 @@ import control
 import numpy as np
 import pytest
 
-from blocks.core import NotTraceableError
+from blocks.core import Block, NotTraceableError, Output
 from blocks.library.filters import _Continuous, _zoh
 from diagrams import SimulationInterrupted, Simulator
 from diagrams.compiled import CompiledSimulator
@@ -124,22 +124,56 @@ def test_paper_filters_discretised_as_python_control_does(alpha, period):
         assert got.dt == period
 
 
-def test_auto_repeats_interpreted_a_run_stopped_by_a_non_finite_compiled_bound():
-    """More active constraints than the compiled u+ closed forms: auto reruns interpreted."""
-    from diagrams import NonFiniteValueError
-    from diagrams.compiled.choose import Chosen, run_chosen
+class _ClosedForm(Block):
+    """y = t numerically; symbolically a closed form that stops at t = 0.5 (inf beyond), a
+    limit the block declares (``limited``) or not."""
 
-    class Stops:
-        def run(self, t_end, until=None, progress_of=None):
-            raise NonFiniteValueError("non-finite value in output 'rrs.law.bound' of block "
-                                      "'rrs.law' at t=1 s (compiled mode)", "rrs.law", 1.0)
+    y = Output(1, doc="t")
 
-    chosen = Chosen(Stops(), "compiled", "test", "auto")
+    def __init__(self, limited: bool, *, period):
+        super().__init__(period=period)
+        if limited:
+            self.symbolic_limits = {"y": "beyond the closed form of the test"}
+
+    def output(self, t, x, u):
+        return np.array([t])
+
+    def symbolic_output(self, t, x, u):
+        import casadi as ca
+
+        return ca.if_else(t >= 0.5, ca.inf, t)
+
+
+def test_auto_repeats_interpreted_a_run_stopped_at_a_declared_symbolic_limit():
+    """A compiled run stopped by a non-finite output the block declares in symbolic_limits
+    carries the reason (NonFiniteValueError.symbolic_limit); auto reruns it interpreted. An
+    undeclared output, or mode="compiled", is raised."""
+    from diagrams import Diagram, NonFiniteValueError
+    from diagrams.compiled.choose import run_chosen, stopped_at_symbolic_limit
+
+    def diagram(limited):
+        d = Diagram("closed form")
+        d.add(f=_ClosedForm(limited, period=0.01))
+        return d
+
+    with pytest.raises(NonFiniteValueError) as info:
+        CompiledSimulator(diagram(True), progress=False).run(1.0)
+    err = info.value
+    assert err.port == "f.y" and err.symbolic_limit == "beyond the closed form of the test"
+    assert stopped_at_symbolic_limit(err) and err.time == pytest.approx(0.5)
+    chosen = choose_simulator(diagram(True), "auto", progress=False)
+    assert chosen.mode == "compiled"
     with pytest.warns(InterpretedFallbackWarning, match="repeated interpreted"):
-        res = run_chosen(chosen, _reference(), 0.01)
-    assert chosen.mode == "interpreted" and res.metadata["ticks"] == 21
-    with pytest.raises(NonFiniteValueError):  # asked for compiled: no fallback
-        run_chosen(Chosen(Stops(), "compiled", "test", "compiled"), _reference(), 0.01)
+        res = run_chosen(chosen, diagram(True), 1.0)
+    assert chosen.mode == "interpreted" and res["f.y"][-1, 0] == pytest.approx(1.0)
+    assert "beyond the closed form" in chosen.reason
+    with pytest.raises(NonFiniteValueError) as info:  # asked for compiled: no fallback
+        run_chosen(choose_simulator(diagram(True), "compiled", progress=False), diagram(True),
+                   1.0)
+    with pytest.raises(NonFiniteValueError) as info:  # not declared: not a symbolic limit
+        run_chosen(choose_simulator(diagram(False), "auto", progress=False), diagram(False),
+                   1.0)
+    assert info.value.symbolic_limit is None and not stopped_at_symbolic_limit(info.value)
 
 
 def _chained_c(fns, folder):

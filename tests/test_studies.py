@@ -210,6 +210,7 @@ def test_study_point_beyond_the_compiled_bound_runs_interpreted():
     """A compiled run stopped by a non-finite u+ bound (active constraints between three and
     the rank, beyond the compiled closed forms) runs again interpreted, and says so."""
     from diagrams.cases.section7.studies import GainStudy
+    from diagrams.compiled.run import non_finite_output
     from diagrams.errors import NonFiniteValueError
 
     study = GainStudy(t_max=0.6)
@@ -219,9 +220,9 @@ def test_study_point_beyond_the_compiled_bound_runs_interpreted():
     model, sim = study._models[0.0005]
     assert ok.summary["study"]["compiled"] == 1.0
 
-    def stops(*args, message="non-finite value in output 'pca.law.bound' of block 'pca.law' "
-              "at t=0.5 s (compiled mode)", **kwargs):
-        raise NonFiniteValueError(message, message.split("'")[3], 0.5)
+    def stops(*args, block="pca.law", port="pca.law.bound", **kwargs):  # the engine's error
+        raise non_finite_output(model.diagram.blocks["pca"].blocks["law"] if block == "pca.law"
+                                else model.diagram.blocks["robot"], block, port, 0.5)
 
     sim.sim.run = stops
     with pytest.warns(RuntimeWarning, match="'pca.law.bound'.*this point ran interpreted"):
@@ -229,8 +230,7 @@ def test_study_point_beyond_the_compiled_bound_runs_interpreted():
     assert again.summary["study"]["compiled"] == 0.0
     for key in ("t_finish", "tracking_error_after"):
         assert again.summary[key] == pytest.approx(ok.summary[key], rel=1e-9)
-    sim.sim.run = lambda *a, **k: stops(message="non-finite value in output 'robot.q' of "
-                                        "block 'robot'")
+    sim.sim.run = lambda *a, **k: stops(block="robot", port="robot.q")
     with pytest.raises(NonFiniteValueError, match="robot.q"):  # any other: raised
         study({"u_SMp": 0.2}, 0)
 

@@ -30,7 +30,7 @@ from ..simulator import Simulator
 from .runner import CompiledSimulator
 
 __all__ = ["MODES", "Chosen", "InterpretedFallbackWarning", "check_mode", "choose_simulator",
-           "run_chosen", "stopped_by_compiled_bound"]
+           "run_chosen", "stopped_at_symbolic_limit"]
 
 #: The run modes, the default first.
 MODES = ("auto", "compiled", "interpreted")
@@ -142,29 +142,29 @@ def choose_simulator(diagram: Diagram, mode: str = "auto", integrator: str = "rk
                   "interpreted", reason)
 
 
-def stopped_by_compiled_bound(exc: NonFiniteValueError) -> bool:
-    """Whether a compiled run stopped on a non-finite u+ ``bound`` output (more active
-    constraints than the compiled closed forms, docs/compiled.md), the one stop that a run
-    repeated interpreted gets past."""
-    return ".law.bound'" in str(exc)
+def stopped_at_symbolic_limit(exc: NonFiniteValueError) -> bool:
+    """Whether a compiled run stopped on an output that a block declares can be non-finite in
+    its symbolic form only (`blocks.core.Block.symbolic_limits`; the exception's
+    ``symbolic_limit`` says why): the one stop that a run repeated interpreted gets past.
+    The rule shared by `run_chosen`, ``compare`` and the sweep studies."""
+    return getattr(exc, "symbolic_limit", None) is not None
 
 
 def run_chosen(chosen: Chosen, diagram: Diagram, t_end: float, until: Any = None,
                progress_of: Any = None, integrator: str = "rk4",
                progress: bool | None = None) -> Any:
-    """``chosen.sim.run(...)``; under ``mode="auto"`` a compiled run stopped by a non-finite
-    u+ ``bound`` (more active constraints than the compiled closed forms, docs/compiled.md)
-    runs again interpreted, with an `InterpretedFallbackWarning`; ``chosen`` then holds the
-    interpreted simulator."""
+    """``chosen.sim.run(...)``; under ``mode="auto"`` a compiled run stopped at a block's
+    symbolic limit (`stopped_at_symbolic_limit`) runs again interpreted, with an
+    `InterpretedFallbackWarning`; ``chosen`` then holds the interpreted simulator."""
     try:
         return chosen.sim.run(t_end, until=until, progress_of=progress_of)
     except NonFiniteValueError as exc:
         if not (chosen.asked == "auto" and chosen.mode == "compiled"
-                and stopped_by_compiled_bound(exc)):
+                and stopped_at_symbolic_limit(exc)):
             raise
-        warnings.warn(f"mode='auto': {exc}: more active constraints than the compiled u+ "
-                      "bound's closed forms; the run is repeated interpreted",
+        warnings.warn(f"mode='auto': {exc}; the run is repeated interpreted",
                       InterpretedFallbackWarning, stacklevel=2)
+        reason = exc.symbolic_limit
     chosen.sim = Simulator(diagram, integrator=integrator, progress=progress)
-    chosen.mode, chosen.reason = "interpreted", "a non-finite compiled u+ bound"
+    chosen.mode, chosen.reason = "interpreted", f"compiled run stopped: {reason}"
     return chosen.sim.run(t_end, until=until, progress_of=progress_of)

@@ -29,7 +29,7 @@ from ..snapshot import Snapshot
 from .fuse import Layout
 from .ticks import StreamRows, TickStepper, compiled_snapshot
 
-__all__ = ["Chunk", "CompiledRun", "RunOwner"]
+__all__ = ["Chunk", "CompiledRun", "RunOwner", "non_finite_output"]
 
 
 class RunOwner(Protocol):
@@ -54,6 +54,20 @@ class Chunk:
         self.stop_slot, self.stop_py = stop_slot, stop_py
         self.stepper = stepper  # single ticks, off the hyperperiod grid (compiled on first use)
 
+
+
+def non_finite_output(block: Any, name: str, port: str, t: float) -> NonFiniteValueError:
+    """The compiled run's error for a non-finite value of output ``port`` (``"block.port"``)
+    of ``block`` (named ``name``) at ``t``: its ``port``, and its ``symbolic_limit`` when the
+    block declares that output in `blocks.core.Block.symbolic_limits`."""
+    local = port[len(name) + 1:] if port.startswith(f"{name}.") else None
+    limit = block.symbolic_limits.get(local) if local is not None else None
+    why = block.symbolic_failure or limit
+    err = NonFiniteValueError(f"non-finite value in output {port!r} of block {name!r} at "
+                              f"t={t:.6g} s (compiled mode)" + (f": {why}" if why else ""),
+                              name, t, {}, None)
+    err.port, err.symbolic_limit = port, limit
+    return err
 
 class CompiledRun:
     """One run: single ticks up to the hyperperiod grid (a run from a snapshot), the chunk
@@ -225,13 +239,9 @@ class CompiledRun:
     def _non_finite(self, s: int, k_bad: int, k: int) -> None:
         """Raise for the non-finite sample of slot ``s`` at tick ``k_bad``; the results
         attached hold the ticks before ``k``."""
-        name = self.plan.owner[s].name
-        t_bad = k_bad * float(self.sim.plan.base)
-        why = self.plan.owner[s].block.symbolic_failure
-        err = NonFiniteValueError(
-            f"non-finite value in output {self.plan.slot_names[s]!r} of block {name!r} at "
-            f"t={t_bad:.6g} s (compiled mode)" + (f": {why}" if why else ""),
-            name, t_bad, {}, None)
+        owner = self.plan.owner[s]
+        err = non_finite_output(owner.block, owner.name, self.plan.slot_names[s],
+                                k_bad * float(self.sim.plan.base))
         err.k = k
         raise err
 

@@ -87,7 +87,7 @@ def run_variant(name: str, build: Callable[[], Fig1Model], analyse: Callable[...
     ``margin`` of `use_adaptive_gains`, ``solver`` of `use_qp`). The run's warnings (e.g. the
     bound monitor's, or the interpreted fallback's) are kept in the record, not shown.
     """
-    from ..compiled.choose import choose_simulator, stopped_by_compiled_bound
+    from ..compiled.choose import choose_simulator, stopped_at_symbolic_limit
 
     if name not in VARIANTS:
         raise KeyError(f"compare: no variant {name!r}; variants: {list(VARIANTS)}")
@@ -102,13 +102,12 @@ def run_variant(name: str, build: Callable[[], Fig1Model], analyse: Callable[...
         try:
             res, ran = chosen.sim.run(t_max, until=until), chosen.mode
         except NonFiniteValueError as exc:
-            # more active constraints than the compiled u+ bound's closed forms
-            # (docs/compiled.md): in "auto" mode, the variant runs again interpreted
+            # beyond a block's symbolic form (its symbolic_limits, e.g. the compiled u+
+            # bound's closed forms): in "auto" mode, the variant runs again interpreted
             if not (mode == "auto" and chosen.mode == "compiled"
-                    and stopped_by_compiled_bound(exc)):
+                    and stopped_at_symbolic_limit(exc)):
                 raise
-            warnings.warn(f"{exc}: more active constraints than the compiled u+ bound's closed "
-                          "forms; this variant ran interpreted", RuntimeWarning, stacklevel=2)
+            warnings.warn(f"{exc}; this variant ran interpreted", RuntimeWarning, stacklevel=2)
             sim = Simulator(model.diagram, progress=False)
             costs = time_blocks(sim) if timed else dict
             t0 = time.perf_counter()

@@ -28,7 +28,7 @@ from blocks import NoisyZeroOrderHold
 from blocks.core import check_choice, check_positive, check_vector
 from blocks.robot import PerturbedRobotPlant
 from diagrams.compiled import CompiledSimulator
-from diagrams.compiled.choose import choose_simulator, stopped_by_compiled_bound
+from diagrams.compiled.choose import choose_simulator, stopped_at_symbolic_limit
 from diagrams.errors import NonFiniteValueError
 from diagrams.fig1 import Fig1Model, build_fig1
 from diagrams.fig1.analysis import SIGNALS
@@ -131,11 +131,9 @@ class StudySimulator:
         try:
             return self.sim.run(t_max, until=self.until, progress_of=progress)
         except NonFiniteValueError as exc:
-            if not (isinstance(self.sim, CompiledSimulator) and stopped_by_compiled_bound(exc)):
+            if not (isinstance(self.sim, CompiledSimulator) and stopped_at_symbolic_limit(exc)):
                 raise
-            warnings.warn(f"{exc}: more active constraints than the compiled u+ bound's "
-                          "closed forms; this point ran interpreted", RuntimeWarning,
-                          stacklevel=2)
+            warnings.warn(f"{exc}; this point ran interpreted", RuntimeWarning, stacklevel=2)
         if self._interpreted is None:
             self._interpreted = Simulator(self.diagram, progress=False)
         return self._interpreted.run(t_max, until=self.until, progress_of=progress)
