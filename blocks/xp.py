@@ -45,7 +45,8 @@ class Namespace:
     dot, norm : callable
         Inner product of two vectors, Euclidean norm of one.
     matmul : callable
-        Matrix times matrix or vector (``np.dot``, ``ca.mtimes``).
+        Matrix times matrix or vector, the first an array (``np.ndarray.dot``: the method,
+        faster than ``np.dot`` on small arrays; ``ca.mtimes``).
     concat : callable
         Vectors one after the other (``np.concatenate``, ``ca.vertcat``).
     zeros : callable
@@ -90,7 +91,7 @@ NUMPY = Namespace(
     "numpy", minimum=np.minimum, maximum=np.maximum, where=np.where, sign=np.sign,
     abs=np.abs, sqrt=np.sqrt, sin=np.sin, cos=np.cos, logical_and=np.logical_and,
     logical_or=np.logical_or, not_equal=np.not_equal, as_float=lambda c: c.astype(float),
-    dot=np.dot, matmul=np.dot, norm=np.linalg.norm, concat=lambda *v: np.concatenate(v),
+    dot=np.dot, matmul=np.ndarray.dot, norm=np.linalg.norm, concat=lambda *v: np.concatenate(v),
     zeros=np.zeros, vector=lambda *v: np.array(v), copy=np.ndarray.copy,
     const=lambda v: v, select=lambda c, a, b: a if c else b,
     length=lambda v: math.sqrt(v.dot(v)), max_excess=_max_excess,

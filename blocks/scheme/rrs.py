@@ -35,9 +35,6 @@ from .switching import AdaptiveGain, BoundReporting, normalised_action
 
 __all__ = ["NullSpace", "RRSSwitchingLaw", "RedundancyResolution"]
 
-#: NullSpace's state: the q it was computed for, J†(q) and B(q).
-_Basis = tuple[np.ndarray, np.ndarray, np.ndarray]
-
 
 class NullSpace(Block):
     """J†(q) = Jᵀ(JJᵀ)⁻¹ and the n x n basis B(q) of eq (5), continuous from tick to tick.
@@ -72,22 +69,25 @@ class NullSpace(Block):
         self.n, self.m = check_size("NullSpace", "n", n), check_size("NullSpace", "m", m)
         self._nsb = NullSpaceBasis(self.n, self.m, sigma_min=sigma_min)
 
+    #: The numeric state: the last q, and J†(q), B(q) computed for it.
+    X = State("q", "jpinv", "B")
+
     def initial_state(self) -> None:
         return None  # no previous basis: the first tick takes the SVD's
 
-    def _basis(self, x: _Basis | None, q: np.ndarray) -> _Basis:
-        """(q, J†, B) at q: the state's when it holds these very values of q."""
-        if x is not None and same_values(x[0], q):
+    def _basis(self, x: Any, q: np.ndarray) -> Any:
+        """X(q, J†, B) at q: the state itself when it holds these very values of q."""
+        if x is not None and same_values(x.q, q):
             return x
-        previous = None if x is None else x[2][:, : self.n - self.m]
+        previous = None if x is None else x.B[:, : self.n - self.m]
         jp, B = self._nsb.basis(self.jacobian(q), previous, q)
-        return held(q), jp.copy(), B.copy()  # own arrays: the solver's buffers are reused
+        return self.X(held(q), jp.copy(), B.copy())  # own arrays: the solver's are reused
 
-    def output(self, t: float, x: _Basis | None, u: Any) -> tuple[np.ndarray, np.ndarray]:
-        _, jp, B = self._basis(x, u.q)
-        return jp, B
+    def output(self, t: float, x: Any, u: Any) -> tuple[np.ndarray, np.ndarray]:
+        b = self._basis(x, u.q)
+        return b.jpinv, b.B
 
-    def update(self, t: float, x: _Basis | None, u: Any) -> _Basis:
+    def update(self, t: float, x: Any, u: Any) -> Any:
         return self._basis(x, u.q)
 
     # a twin: the numeric state keeps (q, J†, B) while the sensor holds q (a Python comparison
@@ -103,10 +103,10 @@ class NullSpace(Block):
     def symbolic_state_at(self, u0: list[np.ndarray]) -> np.ndarray:
         return svd_null_basis(np.asarray(self.jacobian(u0[0]), float)).ravel()
 
-    def symbolic_state_from(self, x: _Basis | None) -> np.ndarray | None:
-        """A numeric state (q, J†, B) as the symbolic one: B's first n - m columns, row by row
-        (None before the first tick)."""
-        return None if x is None else np.asarray(x[2], float)[:, : self.n - self.m].ravel()
+    def symbolic_state_from(self, x: Any) -> np.ndarray | None:
+        """A numeric state X(q, J†, B) as the symbolic one: B's first n - m columns, row by
+        row (None before the first tick)."""
+        return None if x is None else np.asarray(x.B, float)[:, : self.n - self.m].ravel()
 
     def _symbolic_step(self, x: Any, q: Any) -> tuple[Any, Any]:
         k = self.n - self.m

@@ -26,21 +26,10 @@ _ZERO.setflags(write=False)
 
 
 class _SpeedLaw(Block):
-    """What both SAA laws share: u_SA = 0 if σ_SA ≥ 0 else 1 (eq 13), written once for the
-    numeric and the symbolic path (`blocks.xp`); a law gives its σ_SA in `_sigma`."""
+    """The outputs both SAA laws declare: u_SA = 0 if σ_SA ≥ 0 else 1 (eq 13), and σ_SA."""
 
     u = Output(1, feedthrough=True, doc="discontinuous signal u_SA (eq 13)")
     sigma = Output(1, feedthrough=True, doc="σ_SA (each law's own declaration replaces this)")
-
-    def _sigma(self, u: Any, p: Any, xp: Namespace) -> Any:
-        raise NotImplementedError
-
-    def output(self, t: float, x: None, u: Any, xp: Namespace = NUMPY, p: Any = None
-               ) -> tuple[Any, Any]:
-        s = self._sigma(u, p, xp)
-        return xp.select(s >= 0, _ZERO, _ONE), xp.vector(s)
-
-    symbolic_output = symbolic(output)
 
 
 class WorkspaceSpeedLaw(_SpeedLaw):
@@ -65,9 +54,13 @@ class WorkspaceSpeedLaw(_SpeedLaw):
         self.pdot_max = check_positive("WorkspaceSpeedLaw", "pdot_max", pdot_max)
         self.m = check_size("WorkspaceSpeedLaw", "m", m)
 
-    def _sigma(self, u: Any, p: Any, xp: Namespace) -> Any:
-        """σ_SA,W = ‖ṗ_d‖ − ṗ_max (eq 11); ṗ_max the compiled mode's ``p`` when given."""
-        return xp.length(u.pd_dot) - (self.pdot_max if p is None else p.pdot_max)
+    def output(self, t: float, x: None, u: Any, xp: Namespace = NUMPY, p: Any = None
+               ) -> tuple[Any, Any]:
+        """σ_SA,W = ‖ṗ_d‖ − ṗ_max (eq 11) and u_SA,W; ṗ_max the compiled mode's ``p`` if given."""
+        s = xp.length(u.pd_dot) - (self.pdot_max if p is None else p.pdot_max)
+        return xp.select(s >= 0, _ZERO, _ONE), xp.vector(s)
+
+    symbolic_output = symbolic(output)
 
 
 class JointSpeedLaw(_SpeedLaw):
@@ -103,7 +96,11 @@ class JointSpeedLaw(_SpeedLaw):
             self._limits_of = q
         return self._cached
 
-    def _sigma(self, u: Any, p: Any, xp: Namespace) -> Any:
-        """max_i σ_SA,Ji = max_i (|q̇_d,i| − q̇_max,i) (eq 12); q̇_max the compiled mode's ``p``
-        when given."""
-        return xp.max_excess(u.qd_d, self._limits() if p is None else p.qdot_max)
+    def output(self, t: float, x: None, u: Any, xp: Namespace = NUMPY, p: Any = None
+               ) -> tuple[Any, Any]:
+        """max_i σ_SA,Ji = max_i (|q̇_d,i| − q̇_max,i) (eq 12) and u_SA,J; q̇_max the compiled
+        mode's ``p`` when given."""
+        s = xp.max_excess(u.qd_d, self._limits() if p is None else p.qdot_max)
+        return xp.select(s >= 0, _ZERO, _ONE), xp.vector(s)
+
+    symbolic_output = symbolic(output)
