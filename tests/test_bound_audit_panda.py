@@ -73,14 +73,9 @@ def test_a_shipped_row_reruns_from_a_fresh_snapshot(shipped):
     phi0 = sim.results[f"{law.name}.phi"][-1]
     cols = np.flatnonzero(phi0 >= 0)
     assert [law.cset.names[j] for j in cols] == r.active
-    limit = np.maximum(audit_mod.BAND, phi0[cols])
-    h = data["horizon_s"]
     top = max(4.0 * fixed, 2.0 * r.exact_bound)
-    try:
-        got = audit_mod._empirical(sim, snap, law, cols, limit, r.t + h, r.t + 2 * h / 3, top, 8)
-    finally:
-        law.set_amplitude(fixed)
-    assert got == r.empirical_min
+    got = audit_mod.empirical_least(sim, snap, law, phi0, r.t, data["horizon_s"], top, 8)
+    assert got == r.empirical_min and law.amplitude == fixed
 
 
 def test_a_short_panda_audit():

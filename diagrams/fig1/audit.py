@@ -24,6 +24,8 @@ from __future__ import annotations
 import json
 import math
 import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -33,7 +35,8 @@ import numpy as np
 from ..simulator import Simulator
 from .builder import Fig1Model
 
-__all__ = ["BAND", "AuditRow", "audit", "pick_ticks", "ratios", "write_audit"]
+__all__ = ["BAND", "AuditRow", "amplitude_held", "audit", "empirical_least", "pick_ticks",
+           "ratios", "write_audit"]
 
 #: The chattering band of φ (the claims' 1 mm, or the constraint's own unit).
 BAND = 1e-3
@@ -72,12 +75,26 @@ def pick_ticks(res: Any, law: str, gain: float, ticks: int) -> list[tuple[int, s
     return sorted(out)
 
 
+@contextmanager
+def amplitude_held(law: Any, amplitude: float) -> Iterator[Any]:
+    """Within the block, the switching ``law`` applies ``amplitude`` at every tick: its fixed
+    amplitude is set to it and an adaptive gain (`AdaptiveGain`) is set aside, so that an
+    audit can start from a snapshot of a run with adaptive gains; both are restored after."""
+    fixed, adaptive = law.amplitude, law.adaptive
+    law.adaptive = None
+    law.set_amplitude(amplitude)
+    try:
+        yield law
+    finally:
+        law.adaptive = adaptive
+        law.set_amplitude(fixed)
+
+
 def _held(sim: Simulator, snap: Any, law: Any, amplitude: float, t_end: float,
           cols: np.ndarray, limit: np.ndarray, settle: float) -> bool:
     """Whether the rerun from ``snap`` with ``amplitude`` has φ_i <= limit_i (i in ``cols``)
     at every tick after ``settle``."""
-    law.set_amplitude(amplitude)
-    with warnings.catch_warnings():
+    with amplitude_held(law, amplitude), warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the restarts' own bound warnings
         res = sim.run(t_end, start=snap)
     name = f"{law.name}.phi"
@@ -85,17 +102,24 @@ def _held(sim: Simulator, snap: Any, law: Any, amplitude: float, t_end: float,
     return bool((phi.max(axis=0) <= limit).all())
 
 
-def _empirical(sim: Simulator, snap: Any, law: Any, cols: np.ndarray, limit: np.ndarray,
-               t_end: float, settle: float, top: float, steps: int) -> float | None:
-    """The least amplitude in [0, top] that holds, by bisection (None if ``top`` does not)."""
-    if not _held(sim, snap, law, top, t_end, cols, limit, settle):
+def empirical_least(sim: Simulator, snap: Any, law: Any, phi0: np.ndarray, t: float,
+                    horizon: float, top: float, steps: int = 8) -> float | None:
+    """The empirical least amplitude of ``law`` at the tick ``t`` (module docstring): the
+    least in [0, ``top``], by ``steps`` bisection steps, whose rerun from ``snap`` (the end
+    of the tick before) brings every constraint with ``phi0`` >= 0 (φ at the tick) within
+    max(`BAND`, φ_i at the tick) over the last third of ``horizon``; 0.0 if none is needed,
+    None if ``top`` does not hold."""
+    cols = np.flatnonzero(phi0 >= 0)
+    limit = np.maximum(BAND, phi0[cols])
+    args = (t + horizon, cols, limit, t + 2 * horizon / 3)
+    if not _held(sim, snap, law, top, *args):
         return None
-    if _held(sim, snap, law, 1e-12 * top, t_end, cols, limit, settle):
+    if _held(sim, snap, law, 1e-12 * top, *args):
         return 0.0
     lo, hi = 0.0, top
     for _ in range(steps):
         mid = 0.5 * (lo + hi)
-        if _held(sim, snap, law, mid, t_end, cols, limit, settle):
+        if _held(sim, snap, law, mid, *args):
             hi = mid
         else:
             lo = mid
@@ -130,21 +154,15 @@ def audit(model: Fig1Model, ticks: int = 30, horizon: float = 0.03, steps: int =
         fixed = lw.amplitude
         t = times[(law, i)]
         phi0 = res[f"{path}.phi"][i]
-        cols = np.flatnonzero(phi0 >= 0)
-        limit = np.maximum(BAND, phi0[cols])
         trans = res[f"{path}.transversal"][i, 0] > 0.5
         feas = res[f"{path}.exact_feasible"][i, 0] > 0.5
         paper = float(res[f"{path}.bound"][i, 0]) if trans else None
         exact = float(res[f"{path}.exact_bound"][i, 0]) if feas else None
         top = max(4.0 * fixed, 2.0 * (exact or 0.0))
         snap = snaps[min(snaps, key=lambda s, t=t: abs(s - (t - base)))]
-        try:
-            emp = _empirical(sim, snap, lw, cols, limit, t + horizon, t + 2 * horizon / 3, top,
-                             steps)
-        finally:
-            lw.set_amplitude(fixed)
-        rows.append(AuditRow(t, law, [lw.cset.names[j] for j in cols], paper, exact, emp,
-                             kind))
+        emp = empirical_least(sim, snap, lw, phi0, t, horizon, top, steps)
+        rows.append(AuditRow(t, law, [lw.cset.names[j] for j in np.flatnonzero(phi0 >= 0)],
+                             paper, exact, emp, kind))
     return rows
 
 
