@@ -19,7 +19,7 @@ from blocks.constraints.exact_lp import subsets
 from diagrams.cases.panda import comparison
 from diagrams.fig1.audit import amplitude_held, empirical_least
 from diagrams.fig1.compare import run_variant
-from diagrams.fig1.variants import EXACT_MARGIN, use_exact_adaptive_gains
+from diagrams.fig1.variants import EXACT_MARGIN, EXACT_RELEASE, use_exact_adaptive_gains
 from diagrams.simulator import Simulator
 
 T_MAX = 4.8
@@ -217,3 +217,36 @@ def test_the_pages_panda_numbers_are_the_shipped_comparison():
         assert q in part, q
     assert ex["u_plus"]["rrs"]["exact_ticks_below"] == 0 and ex["finished"]
     assert all(v == 0 for k, v in fixed["max_violation"].items() if k.startswith("C-space"))
+
+
+def test_no_margin_or_release_keeps_the_loop_on_the_panda():
+    """docs/comparison.md, "Other margins and releases": the shipped rows
+    (docs/figures/panda/until_lost.json) are all lost, the page quotes their range, and the
+    default setting rerun (docs/examples/adaptive_exact_panda_lost.py) gives its row."""
+    import json
+    import runpy
+    from pathlib import Path
+
+    docs = Path(__file__).resolve().parents[1] / "docs"
+    rows = json.loads((docs / "figures" / "panda" / "until_lost.json").read_text())
+    script = runpy.run_path(str(docs / "examples" / "adaptive_exact_panda_lost.py"))
+    assert [(r["margin"], r["release"], r["floor"]) for r in rows] == [
+        tuple(s) for s in script["SETTINGS"]]
+    assert all(r["lost"] and not r["lam_end_reached"] and r["first_two_active"] for r in rows)
+    ends = [r["t_end"] for r in rows]
+    firsts = [r["first_two_active"] for r in rows]
+    lag = max(r["t_end"] - r["first_two_active"] for r in rows)
+    bounds = [r["max_exact"] for r in rows]
+    page = (docs / "comparison.md").read_text()
+    part = page[page.index("#### Other margins and releases"):]
+    part = " ".join(part.split())
+    for quoted in (f"at t = {min(ends):.3f}-{max(ends):.3f} s", f"at most {1e3 * lag:.0f} ms",
+                   f"(t = {min(firsts):.3f}-{max(firsts):.3f} s)",
+                   f"reaches {min(bounds):.0f}-{max(bounds):,.0f}".replace(",", " ")):
+        assert quoted in part, quoted
+    default = (EXACT_MARGIN, EXACT_RELEASE, 0.01)
+    got = script["main"]([default])[0]
+    shipped = next(r for r in rows if (r["margin"], r["release"], r["floor"]) == default)
+    assert got["lost"] and got["t_end"] == pytest.approx(shipped["t_end"], abs=1e-9)
+    assert got["first_two_active"] == pytest.approx(shipped["first_two_active"], abs=1e-9)
+    assert got["max_exact"] == pytest.approx(shipped["max_exact"], rel=1e-9)

@@ -26,18 +26,24 @@ gains (where they cross none, not at all), and every claim that holds for the fi
 holds; ``within_band`` is the looser reading, each group crossed by at most the larger of the
 fixed gains' crossing and the claims' chattering band (`BAND`, 1 mm).
 ``python docs/examples/adaptive_exact_margin.py`` prints the table docs/comparison.md quotes.
+
+`until_lost` is the cheap form for a case where the loop is lost (the Panda): one interpreted
+run per setting, stopped when a joint's q̇_d exceeds a limit, and where it stopped.
 """
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Sequence
 from typing import Any
+
+import numpy as np
 
 from .builder import Fig1Model
 from .compare import record, run_variant
 
 __all__ = ["BAND", "SETTINGS", "margin_row", "row_of", "fixed_row", "margin_study", "goals",
-           "margin_table"]
+           "margin_table", "until_lost"]
 
 #: The claims' chattering band: a constraint crossed by at most this is held (Figs. 8, 10).
 BAND = 1e-3
@@ -107,6 +113,35 @@ def goals(row: dict[str, Any], fixed: dict[str, Any]) -> dict[str, bool]:
         "constraints_as_fixed": not worse and not lost,
     }
     return {**out, "all": all(out.values()), "within_band": not outside and not lost}
+
+
+def until_lost(setting: tuple[float, float, float], build: Callable[[], Fig1Model],
+               qd_limit: float = 50.0, t_max: float = 10.0) -> dict[str, Any]:
+    """One interpreted run of ``adaptive-exact`` with ``setting`` = (margin, release, floor),
+    stopped at the first tick where a joint's |q̇_d| exceeds ``qd_limit`` (rad/s).
+
+    Returns ``lost`` (it stopped so) and ``t_end``, ``lam_end_reached``, the first tick with
+    two or more RRS constraints active together (``first_two_active``, None if none) and the
+    largest feasible RRS exact bound (``max_exact``).
+    """
+    from ..simulator import Simulator
+    from .variants import use_exact_adaptive_gains
+
+    margin, release, floor = setting
+    model = use_exact_adaptive_gains(build(), margin=margin, release=release, floor=floor)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the run's bound warnings
+        res = Simulator(model.diagram, progress=False).run(
+            t_max, until=("rrs.resolve.qd_d", lambda v: float(np.abs(v).max()) > qd_limit))
+    t = res.time("rrs.law.phi")
+    two = (res["rrs.law.phi"] >= 0).sum(axis=1) >= 2
+    feasible = res["rrs.law.exact_feasible"][:, 0] > 0.5
+    qd = res["rrs.resolve.qd_d"]
+    return {"margin": margin, "release": release, "floor": floor,
+            "lost": bool(np.abs(qd[-1]).max() > qd_limit), "t_end": float(t[-1]),
+            "lam_end_reached": bool(res["lam.lam"][:, 0].max() >= model.lam_end),
+            "first_two_active": float(t[two][0]) if two.any() else None,
+            "max_exact": float(res["rrs.law.exact_bound"][feasible, 0].max(initial=0.0))}
 
 
 def _pct(v: float, ref: float) -> str:
