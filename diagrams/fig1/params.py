@@ -1,9 +1,11 @@
 """The parameters of the Fig. 1 scheme for any robot and task, and their checks.
 
 `SchemeParams` holds what every Fig. 1 diagram needs (rates, gains, SAA limits, switching
-amplitudes, filter cutoffs); it has no defaults for the paper's numbers: a case supplies them
-(the Section 7.3 values are `diagrams.cases.section7.Section7Params`). `validate` refuses bad
-values with a `ParameterError` naming the parameter, before anything is built.
+amplitudes, filter cutoffs); it has no defaults for the paper's numbers: a case supplies them.
+`PaperSchemeParams` is the same with Section 7.3's values as defaults, written once for the
+cases that follow the paper (`diagrams.cases.section7.Section7Params` and the Panda's, which
+change what their robot needs). `validate` refuses bad values with a `ParameterError` naming
+the parameter, before anything is built.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from blocks import ParameterError
 from blocks.core import as_period
 from blocks.library.filters import check_cutoff
 
-__all__ = ["SchemeParams", "check_number", "check_flag", "check_values"]
+__all__ = ["SchemeParams", "PaperSchemeParams", "check_number", "check_flag", "check_values"]
 
 
 def check_number(where: str, name: str, value: Any, *, positive: bool = True) -> float:
@@ -144,3 +146,32 @@ class SchemeParams:
     def field_names(self) -> tuple[str, ...]:
         """The names of every parameter, in order."""
         return tuple(f.name for f in fields(self))
+
+
+@dataclass
+class PaperSchemeParams(SchemeParams):
+    """`SchemeParams` with the values of Section 7.3 as defaults: T_s (viii); T_R, K_dj (i);
+    K_p (iii); the SAA's alpha_SA, pdot_max, qdot_max, lam_dot_d (v); the PCA's alpha_PC,
+    u_SMp (vi); the RRS's alpha_RR, u_SMb (vii); lam_end, one turn of the path (2π); and the
+    approaching parameters K of the constraints (iv), s: K_PC,i = K_RR,or, the planes'
+    K_RR,pie = K_RR,pif, the joints' K_RR,qi."""
+
+    T_s: float = 0.0005
+    T_R: float = 0.005
+    K_dj: float = 100.0
+    K_p: float = 20.0
+    alpha_SA: float = 20.0
+    pdot_max: float = 0.6
+    qdot_max: float | list[float] = 1.0
+    lam_dot_d: float = 1.0
+    alpha_PC: float = 20.0
+    u_SMp: float = 0.15
+    alpha_RR: float = 20.0
+    u_SMb: float = 5.0
+    lam_end: float = 2 * math.pi
+    K_PC: float = 0.03
+    K_RR_planes: float = 0.1
+    K_RR_joints: float = 0.1
+    K_RR_or: float = 0.03
+
+    _POSITIVE = SchemeParams._POSITIVE + ("K_PC", "K_RR_planes", "K_RR_joints", "K_RR_or")

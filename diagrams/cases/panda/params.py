@@ -23,7 +23,6 @@ and tool angle) and the flower of eq (40). What changes, and why (docs/panda.md)
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -35,7 +34,7 @@ from blocks import ParameterError
 from blocks.constraints import ConstraintSet
 from blocks.constraints.spray import canvas_constraints, spray_rrs_constraints
 from blocks.robot.spray_task import SprayTask
-from diagrams.fig1 import Fig1Model, SchemeParams, build_fig1, check_number
+from diagrams.fig1 import Fig1Model, PaperSchemeParams, build_fig1, check_number
 from diagrams.fig1.builder import build_fig1_controller
 
 from .robot import FLANGE, panda
@@ -53,7 +52,7 @@ _LIMITS = _CHAIN.qlim[:N_TASK]
 
 
 @dataclass
-class PandaParams(SchemeParams):
+class PandaParams(PaperSchemeParams):
     """Section 7.3's parameters (i)-(xiii) with the Panda's values where the robot differs.
 
     Attributes (units: s, m, rad; the names are Section 7's, `Section7Params`)
@@ -74,24 +73,10 @@ class PandaParams(SchemeParams):
     friction, motor_inertia : off: the Panda model has neither (robot.py).
     """
 
-    T_s: float = 0.0005
-    T_R: float = 0.005
-    K_dj: float = 100.0
-    K_p: float = 20.0
-    alpha_SA: float = 20.0
-    pdot_max: float = 0.6
     qdot_max: float | list[float] = field(
         default_factory=lambda: _CHAIN.qd_max[:N_TASK].tolist())
-    lam_dot_d: float = 1.0
-    alpha_PC: float = 20.0
     u_SMp: float = 0.12
-    alpha_RR: float = 20.0
     u_SMb: float = 3.5
-    lam_end: float = 2 * math.pi
-    K_PC: float = 0.03
-    K_RR_planes: float = 0.1
-    K_RR_joints: float = 0.1
-    K_RR_or: float = 0.03
     wrist_to_nozzle: float = FLANGE + 0.144
     standoff: float = 0.25
     p5_offset: float = FLANGE
@@ -112,9 +97,8 @@ class PandaParams(SchemeParams):
     friction: bool = False
     motor_inertia: bool = False
 
-    _POSITIVE = SchemeParams._POSITIVE + ("K_PC", "K_RR_planes", "K_RR_joints", "K_RR_or",
-                                          "wrist_to_nozzle", "standoff", "beta_max")
-    _FLAGS = SchemeParams._FLAGS + ("friction", "motor_inertia")
+    _POSITIVE = PaperSchemeParams._POSITIVE + ("wrist_to_nozzle", "standoff", "beta_max")
+    _FLAGS = PaperSchemeParams._FLAGS + ("friction", "motor_inertia")
 
     def validate(self, n: int | None = N_TASK) -> PandaParams:
         """Refuse bad values with a `ParameterError` naming the parameter."""

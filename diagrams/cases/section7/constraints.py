@@ -28,6 +28,7 @@ import numpy as np
 
 from blocks.constraints.constraint import Constraint, ConstraintSet
 from blocks.core import ParameterError, check_vector
+from diagrams.fig1.params import PaperSchemeParams
 
 __all__ = [
     "Q_MID",
@@ -51,9 +52,10 @@ PCA_NAMES = ("a", "b", "c", "d")
 CANVAS = {"y_a": 0.07, "y_b": -0.37, "z_c": 0.177, "z_d": -0.123}
 #: Side planes y_e, y_f, m, and the tool-angle limit β_max, rad (Section 7.3 xi).
 SIDE_PLANES = {"y_e": 0.01, "y_f": -0.26, "beta_max": 0.5}
-#: Constraint approaching parameters K, s (Section 7.3 iv): K_PC,i = K_RR,or; the planes'
-#: K_RR,pie = K_RR,pif; the joints' K_RR,qi.
-APPROACH = {"K_PC": 0.03, "K_RR_or": 0.03, "K_RR_planes": 0.1, "K_RR_joints": 0.1}
+#: Constraint approaching parameters K, s (Section 7.3 iv), as `PaperSchemeParams` holds them:
+#: K_PC,i = K_RR,or; the planes' K_RR,pie = K_RR,pif; the joints' K_RR,qi.
+APPROACH = {k: getattr(PaperSchemeParams, k) for k in ("K_PC", "K_RR_or", "K_RR_planes",
+                                                          "K_RR_joints")}
 
 
 # ------------------------------------------------------------------------------ validation

@@ -9,7 +9,6 @@ values, naming them, before anything is built.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -26,10 +25,9 @@ from diagrams.fig1.builder import (
     build_fig1_controller,
     check_constraint_set,
 )
-from diagrams.fig1.params import SchemeParams, check_number, check_values
+from diagrams.fig1.params import PaperSchemeParams, check_number, check_values
 
 from .constraints import (
-    APPROACH,
     CANVAS,
     DQ_MAX,
     Q_MID,
@@ -44,7 +42,7 @@ __all__ = ["Section7Params", "build_section7", "build_section7_controller", "sec
 
 
 @dataclass
-class Section7Params(SchemeParams):
+class Section7Params(PaperSchemeParams):
     """Parameters of the Section 7 case study; defaults are Section 7.3 (i)-(xiii).
 
     Attributes (units: s, m, rad)
@@ -77,23 +75,6 @@ class Section7Params(SchemeParams):
     check_bounds : evaluate the u+ lower bounds of eqs (22)-(23) and (30)-(31) every tick.
     """
 
-    T_s: float = 0.0005
-    T_R: float = 0.005
-    K_dj: float = 100.0
-    K_p: float = 20.0
-    alpha_SA: float = 20.0
-    pdot_max: float = 0.6
-    qdot_max: float | list[float] = 1.0
-    lam_dot_d: float = 1.0
-    alpha_PC: float = 20.0
-    u_SMp: float = 0.15
-    alpha_RR: float = 20.0
-    u_SMb: float = 5.0
-    lam_end: float = 2 * math.pi
-    K_PC: float = APPROACH["K_PC"]
-    K_RR_planes: float = APPROACH["K_RR_planes"]
-    K_RR_joints: float = APPROACH["K_RR_joints"]
-    K_RR_or: float = APPROACH["K_RR_or"]
     wrist_to_nozzle: float = 0.2
     standoff: float = 0.25
     p5_offset: float = 0.0
@@ -112,9 +93,8 @@ class Section7Params(SchemeParams):
     motor_inertia: bool = True
     coulomb_smoothing: float | None = COULOMB_SMOOTHING
 
-    _POSITIVE = SchemeParams._POSITIVE + ("K_PC", "K_RR_planes", "K_RR_joints", "K_RR_or",
-                                          "wrist_to_nozzle", "standoff", "beta_max")
-    _FLAGS = SchemeParams._FLAGS + ("friction", "motor_inertia")
+    _POSITIVE = PaperSchemeParams._POSITIVE + ("wrist_to_nozzle", "standoff", "beta_max")
+    _FLAGS = PaperSchemeParams._FLAGS + ("friction", "motor_inertia")
     #: Largest tool lengths we accept, m: the PUMA-560 reaches about 0.9 m from the shoulder;
     #: a longer tool or stand-off is a typo (e.g. mm for m), not a spray gun.
     _TOOL_MAX = {"wrist_to_nozzle": 1.0, "standoff": 1.0}
