@@ -15,6 +15,7 @@ import math
 import os
 import platform
 from fractions import Fraction
+from operator import attrgetter, itemgetter
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -50,6 +51,30 @@ def check_output_value(e: Entry, j: int, v: Any, want: tuple[int, ...], t: float
     if v.dtype.kind not in "fiub":
         raise OutputShapeError(f"{where} has dtype {v.dtype}, not a real number type", e.name,
                                t, {}, None)
+
+
+_F64 = np.dtype(float)
+_DTYPE, _NDIM, _NBYTES = attrgetter("dtype"), attrgetter("ndim"), attrgetter("nbytes")
+
+
+def _joined(vs: list[Any], want: tuple[int, ...]) -> np.ndarray | None:
+    """The samples ``vs`` as one ``(len(vs),) + want`` array by joining their bytes, when
+    every one is a C-contiguous float64 `numpy.ndarray` of shape ``want`` (read off its type,
+    dtype, ndim, nbytes and, for a matrix, its length: no shape tuple per sample); None
+    otherwise (the caller then checks each sample). About 4x cheaper than `numpy.array` of
+    the list, which discovers the shape of every sample (docs/performance.md)."""
+    if len(want) > 2 or not vs:
+        return None
+    nbytes = 8 * math.prod(want)
+    if (set(map(type, vs)) != {np.ndarray} or set(map(_DTYPE, vs)) != {_F64}
+            or set(map(_NDIM, vs)) != {len(want)} or set(map(_NBYTES, vs)) != {nbytes}
+            or (len(want) == 2 and set(map(len, vs)) != {want[0]})):
+        return None
+    try:
+        data = b"".join(vs)  # each sample's buffer: refused (TypeError) unless C-contiguous
+    except TypeError:
+        return None
+    return np.frombuffer(data, dtype=_F64).reshape((len(vs),) + want)
 
 
 def first_firing(stride: int, k0: int) -> int:
@@ -91,8 +116,11 @@ class Log:
         if one fails, the samples before it and the error naming it."""
         e = self.owner[s]
         refs = self.refs[e.bi][c0:c]
-        vs = refs if j is None else [r[j] for r in refs]
+        vs = refs if j is None else list(map(itemgetter(j), refs))
         want = self.plan.shapes[s]
+        arr = _joined(vs, want)
+        if arr is not None:
+            return arr, None
         if set(map(type, vs)) == {np.ndarray}:
             try:
                 arr = np.array(vs)
