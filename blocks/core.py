@@ -11,7 +11,9 @@ three methods, each with one job:
     reference.
 ``update(t, x, u)``
     discrete blocks: the next discrete state (called after every block has produced its
-    outputs at the tick, so ``u`` is what the block saw in ``output``).
+    outputs at the tick, so ``u`` is what the block saw in ``output``). A block whose
+    ``update_reads_output`` is True also gets ``y``, this tick's outputs as ``output``
+    returned them: ``update(t, x, u, y)`` (a filter whose output is its next state).
 ``derivative(t, x, u)``
     continuous blocks: ``dx/dt``.
 
@@ -118,6 +120,11 @@ class Block:
     declared_input_type: ClassVar[type | None] = None
     #: The block's named state class (`blocks.named.State`), None when it declares none.
     state_type: ClassVar[type | None] = None
+    #: True (on the class or the instance) when ``update`` takes a fourth argument ``y``:
+    #: the outputs ``output`` returned at this tick (one array, or the tuple), which the
+    #: simulator passes so that the next state is not computed twice. ``update(t, x, u)``
+    #: without ``y`` must give the same state (direct calls, tests).
+    update_reads_output: bool = False
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)

@@ -32,9 +32,12 @@ def first_tick(plan: Plan, r: RunState) -> None:
     ctx = r.ctx
     vals, states, log = ctx.vals, ctx.states, r.log
     outs, upds = plan.schedule.pattern(plan.tick_pattern(0))
+    kept: dict[int, Any] = {}  # the outputs of the blocks whose update reads them
     for e in outs:
         r.entry = (e, "output")
         y = e.out(0.0, states[e.bi], e.get(vals))
+        if e.reads_output:
+            kept[e.bi] = y
         ys = _checked_outputs(plan, e, y)
         for j, v in enumerate(ys):
             vals[e.o0 + j] = v
@@ -49,7 +52,8 @@ def first_tick(plan: Plan, r: RunState) -> None:
         _check_derivative(e, e.der(0.0, ctx.X[sl], e.get(vals)), sl.stop - sl.start)
     for e in upds:
         r.entry = (e, "update")
-        states[e.bi] = e.upd(0.0, states[e.bi], e.get(vals))
+        ys = (kept.get(e.bi),) if e.reads_output else ()
+        states[e.bi] = e.upd(0.0, states[e.bi], e.get(vals), *ys)
     r.entry = None
 
 

@@ -72,10 +72,12 @@ class Entry:
     out, upd, der : callables
         The block's bound ``output`` (None without outputs), ``update`` (None if it has no
         discrete state) and ``derivative``.
+    reads_output : bool
+        ``upd`` takes this tick's outputs as a fourth argument (`Block.update_reads_output`).
     """
 
     __slots__ = ("bi", "name", "block", "out", "upd", "der", "idx", "named", "get", "o0", "no",
-                 "stride")
+                 "stride", "reads_output")
 
     def __init__(self, bi: int, name: str, block: Block, idx: tuple[int, ...], o0: int) -> None:
         self.bi, self.name, self.block, self.idx, self.o0 = bi, name, block, idx, o0
@@ -86,6 +88,8 @@ class Entry:
         self.upd = block.update if block.has_update else None
         self.der = block.derivative
         self.stride = 1
+        self.reads_output = bool(block.update_reads_output and self.out is not None
+                                 and self.upd is not None)
 
     def label(self) -> str:
         """``'name' (Type)`` for messages."""
@@ -288,7 +292,8 @@ def compile_tick(pattern: Pattern, refs: dict[int, list[Any]], freeze: frozenset
     inputs by fixed slot indices into the block's named tuple, call ``output``, store the
     outputs, mark the arrays that other blocks read as read-only (``freeze``: the output slots
     other blocks read), log one reference (``refs``: the reference lists of the logged
-    blocks); then every ``update``.
+    blocks); then every ``update`` (given the block's outputs of the tick when it reads them,
+    `Entry.reads_output`).
     Unrolled, there is no per-block loop or attribute lookup left. The source is registered
     with `linecache` under ``<smcosim tick NNN: label>`` (dropped with the function).
     """
@@ -297,6 +302,7 @@ def compile_tick(pattern: Pattern, refs: dict[int, list[Any]], freeze: frozenset
     src = ["def tick(t, vals, states, counts):"]
     lines: list[tuple[Entry, str] | None] = [None]
     shared = _shared_inputs(outs, upds)
+    kept = {e.bi for e in outs if e.reads_output}  # outputs their own update reads
     for j, e in enumerate(list(outs) + list(upds)):
         ins = f"in_{_ident(e.name)}"  # the block's named tuple of inputs (blocks.named)
         env[ins] = e.named() if not e.idx else e.named
@@ -307,11 +313,13 @@ def compile_tick(pattern: Pattern, refs: dict[int, list[Any]], freeze: frozenset
         fn = f"{'out' if j < len(outs) else 'upd'}_{_ident(e.name)}"
         if j >= len(outs):
             env[fn] = e.upd
-            src.append(f"    states[{e.bi}] = {fn}(t, states[{e.bi}], {ins})")
+            ys = f", y_{_ident(e.name)}" if e.bi in kept else ", None" if e.reads_output else ""
+            src.append(f"    states[{e.bi}] = {fn}(t, states[{e.bi}], {ins}{ys})")
             lines.append((e, "update"))
             continue
         env[fn] = e.out
-        src.append(f"    y = {fn}(t, states[{e.bi}], {ins})")
+        keep = f"y_{_ident(e.name)} = " if e.bi in kept else ""
+        src.append(f"    y = {keep}{fn}(t, states[{e.bi}], {ins})")
         lines.append((e, "output"))
         if e.no == 1:
             body = [f"vals[{e.o0}] = y"] + (["setflags(y, False)"] if e.o0 in freeze else [])

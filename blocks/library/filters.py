@@ -138,6 +138,8 @@ class DiscreteLTI(Block):
         # which arithmetic `_next` and `output` take, chosen once: 1 a scalar filter (plain
         # floats), 2 first order per channel, 0 the general matrix form
         self._form = (1 if self.channels == 1 else 2) if self._siso and self.order == 1 else 0
+        # a first-order filter that outputs its updated state: x_{k+1} is the output itself
+        self.update_reads_output = self.updated_output and self._plain and self._form != 0
 
     def _initial(self, x0: Any) -> np.ndarray:
         shape = (self.order, self.channels)
@@ -182,7 +184,10 @@ class DiscreteLTI(Block):
             return self._c.dot(x) + self._d * u.u
         return self.C.dot(x[:, 0]) + self.D.dot(u.u)
 
-    def update(self, t: float, x: np.ndarray, u: Any) -> np.ndarray:
+    def update(self, t: float, x: np.ndarray, u: Any, y: np.ndarray | None = None
+               ) -> np.ndarray:
+        if y is not None and self.update_reads_output:  # y is x_{k+1}, (channels,)
+            return y[None]  # a view: the same values as `_next`, operation for operation
         return self._next(x, u.u)
 
     # a twin: the numeric form takes plain-float and per-channel fast paths, the symbolic
