@@ -1,9 +1,12 @@
 """Independent tasks (writing figures and files) spread over forked processes.
 
-`run_forked` runs a list of callables in ``jobs`` groups: the calling process runs the first
-group, each other group runs in a child forked from it (so the children see every object the
-tasks close over without pickling them). Used to render a run's figures on every core.
-Where ``fork`` is not available, or ``jobs`` is 1, everything runs in the calling process.
+`run_forked` runs a list of callables over ``jobs`` processes: the calling process and
+``jobs - 1`` children forked from it (so the children see every object the tasks close over
+without pickling them). Task 0 runs in the caller and task g in child g; after its first
+task each process takes the next task not yet taken (a counter the processes share), so a
+process that finishes early takes more of them. Used to render a run's figures on every
+core. Where ``fork`` is not available, or ``jobs`` is 1, everything runs in the calling
+process.
 """
 
 from __future__ import annotations
@@ -28,10 +31,19 @@ def default_jobs() -> int:
     return compile_jobs()
 
 
-def _child(tasks: Sequence[Callable[[], Any]], conn: Any) -> None:
+def _run_from(tasks: Sequence[Callable[[], Any]], first: int, taken: Any) -> None:
+    """Run ``tasks[first]``, then every task the shared counter ``taken`` hands out."""
+    i = first
+    while i < len(tasks):
+        tasks[i]()
+        with taken.get_lock():
+            i = taken.value
+            taken.value += 1
+
+
+def _child(tasks: Sequence[Callable[[], Any]], first: int, taken: Any, conn: Any) -> None:
     try:
-        for task in tasks:
-            task()
+        _run_from(tasks, first, taken)
     except BaseException as exc:  # report everything, Ctrl-C included, then exit
         conn.send(f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}")
     else:
@@ -43,7 +55,8 @@ def _child(tasks: Sequence[Callable[[], Any]], conn: Any) -> None:
 def run_forked(tasks: Sequence[Callable[[], Any]], jobs: int | None = None) -> None:
     """Run every task once, over ``jobs`` processes (None: `default_jobs`).
 
-    Tasks go to the groups in turn (task i to group i mod jobs); the caller runs group 0.
+    Task 0 runs in the caller, task g (< jobs) in child g; the rest go to whichever process
+    is free first, in the order given (put the longest first).
 
     Raises
     ------
@@ -57,16 +70,16 @@ def run_forked(tasks: Sequence[Callable[[], Any]], jobs: int | None = None) -> N
             task()
         return
     ctx = mp.get_context("fork")
+    taken = ctx.Value("l", jobs)  # the next task no process has taken
     children = []
     try:
         for g in range(1, jobs):
             mine, theirs = ctx.Pipe(duplex=False)
-            proc = ctx.Process(target=_child, args=(tasks[g::jobs], theirs), daemon=True)
+            proc = ctx.Process(target=_child, args=(tasks, g, taken, theirs), daemon=True)
             proc.start()
             theirs.close()
             children.append((proc, mine))
-        for task in tasks[0::jobs]:
-            task()
+        _run_from(tasks, 0, taken)
         failures = []
         for proc, conn in children:
             try:

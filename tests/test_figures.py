@@ -21,6 +21,7 @@ from matplotlib.image import imread
 from diagrams.cases.section7 import doc_tables as T
 from diagrams.cases.section7.case_study import run_case_study
 from diagrams.fig1 import figures as F
+from diagrams.fig1.saving import save_figure
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
@@ -111,6 +112,18 @@ def test_figures_have_labelled_panels(case):
         assert any(ax.get_legend() for ax in fig.axes) or key == "fig06" and all(
             ax.get_legend() for ax in axes), key
         assert "time [s]" in [ax.get_xlabel() for ax in fig.axes] or key in ("fig05", "fig08")
+
+
+@pytest.mark.parametrize("key", ["fig07", "fig10", "fig12"])
+def test_a_png_laid_out_once_has_the_pixels_of_savefig(case, key, tmp_path):
+    """`save_figure` (the run's figure tasks) skips savefig's layout-only draw: same pixels."""
+    F.FIGURES[key](case).savefig(tmp_path / "savefig.png", dpi=F.DPI)
+    fig = F.FIGURES[key](case)
+    own_dpi = fig.dpi
+    save_figure(fig, tmp_path / "once.png", F.DPI)
+    a, b = imread(tmp_path / "savefig.png"), imread(tmp_path / "once.png")
+    assert a.shape == b.shape and np.array_equal(a, b), key
+    assert fig.get_layout_engine() is not None and fig.dpi == own_dpi  # restored
 
 
 def test_fig6_line_styles(case):

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import importlib.util
 import math
+import os
+import time
 import warnings
 from pathlib import Path
 
@@ -107,6 +109,23 @@ def test_run_forked_runs_every_task_once_and_reports_a_child_failure(tmp_path):
         run_forked([lambda: None, boom], jobs=2)  # boom goes to the child
     with pytest.raises(ValueError, match="figure 9"):
         run_forked([boom, lambda: None], jobs=1)  # in this process: raised as it is
+
+
+def test_run_forked_hands_the_next_task_to_the_process_that_is_free(tmp_path):
+    """Task 0 (in this process) waits until tasks 1-4 are done: the child, free after task 1,
+    takes all of them (a fixed split would leave 2 and 4 to this process: no end)."""
+    done = [tmp_path / f"t{i}.txt" for i in range(5)]
+
+    def first() -> None:
+        for _ in range(6000):  # at most 60 s
+            if all(p.exists() for p in done[1:]):
+                break
+            time.sleep(0.01)
+        _write(done[0], str(os.getpid()))
+    tasks = [first] + [lambda p=p: _write(p, str(os.getpid())) for p in done[1:]]
+    run_forked(tasks, jobs=2)
+    pids = [p.read_text() for p in done]
+    assert pids[0] == str(os.getpid()) and all(p != pids[0] for p in pids[1:]), pids
 
 
 @pytest.mark.parametrize("alpha, period", [(30.0, 0.005), (7.3, 0.0005), (100.0, 0.01)])

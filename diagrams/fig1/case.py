@@ -179,7 +179,7 @@ def write_outputs(case: CaseStudy, out: Path, plant: str, jobs: int | None = Non
     summary["plant"] = plant
     summary["mode"] = case.results.metadata.get("mode", "interpreted")
     out.mkdir(parents=True, exist_ok=True)
-    tasks.insert(1, lambda: case.results.save(out / "results.npz"))
+    tasks.append(lambda: case.results.save(out / "results.npz"))  # the figures first
     run_forked(tasks, jobs)
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=jsonable))
     summary["_figures"] = len(paths)

@@ -33,6 +33,7 @@ from .panels import (
     spike_inset,
     stack,
 )
+from .saving import save_figure
 
 if TYPE_CHECKING:
     from .spray_run import SprayRun
@@ -389,7 +390,7 @@ def figure_paths(out: Path, fmt: str = "png") -> dict[str, Path]:
 def figure_tasks(case: SprayRun, paths: dict[str, Path], dpi: float = DPI,
                  fmt: str = "png") -> list[Callable[[], None]]:
     """One task per figure: draw it and save it as ``paths[key]`` in ``fmt`` (for
-    `run_forked`)."""
+    `run_forked`; `diagrams.fig1.saving.save_figure`: a PNG laid out once)."""
     def task(key: str) -> Callable[[], None]:
-        return lambda: FIGURES[key](case).savefig(paths[key], dpi=dpi, format=fmt)
+        return lambda: save_figure(FIGURES[key](case), paths[key], dpi, fmt)
     return [task(key) for key in paths]
