@@ -42,7 +42,7 @@ from blocks.compiled import CompiledFunction
 from blocks.constraints.exact_lp import LP_MAX_H, lp_function, lp_when, subsets, switched_expr
 
 __all__ = ["CLOSED_FORM_MAX_H", "LP_MAX_H", "UNAVAILABLE", "exact_expr", "exact_amplitude",
-           "exact_amplitude_highs", "switched_columns", "symbolic_exact"]
+           "exact_amplitude_highs", "exact_function", "switched_columns", "symbolic_exact"]
 
 #: Largest number of active constraints whose LP (X) is solved in closed form.
 CLOSED_FORM_MAX_H = 3
@@ -199,7 +199,30 @@ def symbolic_exact(terms: Any, gram: Any, active: Any, grad_tol: float) -> tuple
     `blocks.constraints.exact_lp.lp_when`). With none active the amplitude is 0. ``feasible``
     is 1 or 0 (no amplitude holds), or `UNAVAILABLE` with more than `LP_MAX_H` active or a
     simplex that did not finish (the amplitude is then 0 and means nothing).
+
+    The expressions are those of `exact_function` (N, ``grad_tol``) called on the arguments:
+    built once, then loaded from the cache (`blocks.symbolic_cache`).
     """
+    amp, feas = exact_function(active.numel(), grad_tol).call([terms, gram, active])
+    return amp, feas
+
+
+def exact_function(n: int, grad_tol: float) -> ca.Function:
+    """``(terms (n,), gram (n, n), active (n,)) -> (A_exact, feasible)``: `symbolic_exact` as
+    an SX Function of n constraints, kept on disk (`blocks.symbolic_cache.kept_function`: its
+    building takes about 0.5 s of Python per law)."""
+    from blocks.symbolic_cache import kept_function
+
+    def build() -> ca.Function:
+        t, g, a = ca.SX.sym("terms", n), ca.SX.sym("gram", n, n), ca.SX.sym("active", n)
+        return ca.Function(f"exact_n{n}", [t, g, a], list(_symbolic_exact(t, g, a, grad_tol)),
+                           ["terms", "gram", "active"], ["amplitude", "feasible"])
+    return kept_function(f"exact_n{n}", [__name__, "blocks.constraints.exact_lp"],
+                         (n, float(grad_tol)), build)
+
+
+def _symbolic_exact(terms: Any, gram: Any, active: Any, grad_tol: float) -> tuple[Any, Any]:
+    """`symbolic_exact` written out on the given expressions."""
     N = active.numel()
     count = ca.cumsum(active)
     h = ca.sum1(active)
