@@ -14,7 +14,11 @@ taken at few ticks: a switching law's u+ bounds, tens of thousands of lines of s
 code), and the functions that only they call, go to a unit of their own, compiled with
 ``-O1`` after the caller's flags: it takes about half the time of ``-O2`` on that code
 (measured, docs/performance.md), and no optimisation level changes a result (no
-``-ffast-math``; the round-off tests build at other levels). The other units keep the
+``-ffast-math``; the round-off tests build at other levels). So do the functions whose name
+contains ``_chunkloop`` (`LOOP_MARK`: the tower of unrolled loops CasADi's ``mapaccum``
+builds around a fused diagram's hyperperiod, thousands of lines that only move data between
+the steps and the result arrays, which gcc takes three times as long to compile at ``-O2``
+for no measured gain; the functions they call are not moved). The other units keep the
 caller's flags.
 
 A file whose layout is not the one expected (anything but functions, comments and blank
@@ -29,10 +33,12 @@ import subprocess
 from collections.abc import Sequence
 from pathlib import Path
 
-__all__ = ["RARE_SUFFIX", "compile_parallel", "split_c", "units"]
+__all__ = ["LOOP_MARK", "RARE_SUFFIX", "compile_parallel", "split_c", "units"]
 
 #: CasADi functions named ``*_rare`` are compiled in a unit of their own with `RARE_FLAGS`.
 RARE_SUFFIX = "_rare"
+#: So are those whose name contains this (data movement only; the module docstring).
+LOOP_MARK = "_chunkloop"
 RARE_FLAGS = ("-O1",)
 
 _FUNC = re.compile(r"^static int (casadi_f\d+)\((.*)\) \{$")
@@ -49,11 +55,11 @@ def split_c(text: str, parts: int) -> list[str] | None:
 
 
 def units(text: str, parts: int, rare_apart: bool = True) -> list[tuple[str, bool]] | None:
-    """``text`` as C files: ``(source, rare)`` pairs, ``rare`` True for the units of the
-    ``*_rare`` functions and their helpers (with ``rare_apart``; module docstring: up to
-    ``parts`` of them, the bulk of a fused diagram's code), the others spread over
-    ``parts - 1`` units (``parts`` without rare functions); None when the file does not split
-    (or would be one unit)."""
+    """``text`` as C files: ``(source, rare)`` pairs, ``rare`` True for the units compiled
+    with `RARE_FLAGS`: the ``*_rare`` functions, their helpers and the `LOOP_MARK` ones
+    (with ``rare_apart``; module docstring: up to ``parts`` of them, the bulk of a fused
+    diagram's code), the others spread over ``parts - 1`` units (``parts`` without such
+    functions); None when the file does not split (or would be one unit)."""
     lines = text.split("\n")
     first = next((i for i, ln in enumerate(lines) if _FUNC.match(ln)), None)
     if first is None or (parts < 2 and not rare_apart):
@@ -63,6 +69,7 @@ def units(text: str, parts: int, rare_apart: bool = True) -> list[tuple[str, boo
     head = [("static " + ln) if _HELPER.match(ln) else ln for ln in lines[:first]]
     funcs: list[tuple[str, list[str]]] = []  # (name, lines)
     rare_names: set[str] = set()
+    loop_names: set[str] = set()
     protos: list[str] = []
     i, pending = first, []
     while i < len(lines):
@@ -74,6 +81,8 @@ def units(text: str, parts: int, rare_apart: bool = True) -> list[tuple[str, boo
             name = _NAME.match(pending[-1]) if pending else None
             if rare_apart and name and name.group(1).endswith(RARE_SUFFIX):
                 rare_names.add(m.group(1))
+            elif rare_apart and name and LOOP_MARK in name.group(1):
+                loop_names.add(m.group(1))
             funcs.append((m.group(1), pending + body))
             protos.append(f"{_HIDDEN} {m.group(1)}({m.group(2)});")
             i, pending = end + 1, []
@@ -85,7 +94,7 @@ def units(text: str, parts: int, rare_apart: bool = True) -> list[tuple[str, boo
         else:
             return None  # something this splitter does not know: compile the file whole
     tail = pending + lines[i:]
-    rare_names = _only_called_from(funcs, rare_names, tail)
+    rare_names = _only_called_from(funcs, rare_names, tail) | loop_names
     rare = [(f, body) for f, body in funcs if f in rare_names]
     funcs = [(f, body) for f, body in funcs if f not in rare_names]
     n_rare = min(len(rare), max(1, parts)) if rare else 0  # the rare code is the bulk

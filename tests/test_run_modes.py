@@ -284,3 +284,44 @@ def test_rare_functions_compile_in_a_unit_of_their_own_at_O1_with_the_same_resul
     assert all(a.index("-O1") > a.index("-O2") for a in rare_calls)  # the later flag wins
     np.testing.assert_array_equal(outs[1], outs[2])
     np.testing.assert_array_equal(outs[1], np.asarray(whole_fn(ca.DM([0.1, -0.7, 2.3]))).ravel())
+
+
+def test_the_chunk_loop_compiles_at_O1_apart_and_the_functions_it_calls_do_not(tmp_path):
+    """The functions of a compiled chunk's mapaccum loop (named with blocks.csplit.LOOP_MARK by
+    the runner) go to the -O1 units; the hyperperiod functions they call stay with the
+    caller's flags (unlike a *_rare function's helpers); the library computes the same
+    bits."""
+    import casadi as ca
+
+    import blocks.csplit as csplit
+    from blocks.compiled import c_compiler
+    from diagrams.compiled import runner
+
+    x = ca.SX.sym("x", 3)
+    hyper_sx = ca.Function("hyper", [x], [ca.sin(x) * 0.5 + x, ca.cos(x)])
+    s, p, w = (ca.MX.sym(n, 3) for n in "spw")
+
+    class Lay:  # what _chunk_function reads of a Layout: no tunable values, no streams
+        size, n_tunable, n_stream = 3, 0, 0
+
+    hyper = ca.Function("hyperperiod", [s, p, w], hyper_sx.call([s]))
+    chunk = runner._chunk_function(hyper, Lay, 25)
+    cg = ca.CodeGenerator("chunk.c", {"with_header": False})
+    cg.add(chunk)
+    cg.generate(str(tmp_path) + "/")
+    c_file = tmp_path / "chunk.c"
+    pieces = csplit.units(c_file.read_text(), 2)
+    loops = [ln for ln in c_file.read_text().splitlines()
+             if ln.startswith("/* ") and csplit.LOOP_MARK in ln.split(":")[0]]
+    assert len(loops) >= 2  # the step and the mapaccum tower
+    for ln in loops:
+        assert sum(ln in src for src, rare in pieces if rare) == 1
+        assert not any(ln in src for src, rare in pieces if not rare)
+    assert any("/* hyper:" in src for src, rare in pieces if not rare)
+    cc, _ = c_compiler()
+    so = tmp_path / "chunk.so"
+    csplit.compile_parallel(c_file, so, cc, ["-O2", "-fPIC"], 2)
+    got = ca.external("chunk", str(so))(ca.DM([0.1, -0.7, 2.3]), ca.DM(0, 1), ca.DM(0, 25))
+    want = chunk(ca.DM([0.1, -0.7, 2.3]), ca.DM(0, 1), ca.DM(0, 25))
+    for g, v in zip(got, want, strict=True):
+        np.testing.assert_array_equal(np.asarray(g), np.asarray(v))

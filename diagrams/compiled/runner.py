@@ -25,6 +25,7 @@ import numpy as np
 
 from blocks.compiled import CompiledFunction, compile_jobs, is_cached, serialized
 from blocks.core import Block
+from blocks.csplit import LOOP_MARK
 from blocks.symbolic import has_stream
 
 from ..diagram import Diagram
@@ -251,7 +252,9 @@ def _chunk_function(hyper: ca.Function, lay: Layout, n_hyper: int) -> ca.Functio
     p = ca.MX.sym("p", lay.n_tunable) if lay.n_tunable else ca.DM.zeros(0, 1)
     w = ca.MX.sym("w", lay.n_stream) if lay.n_stream else ca.DM.zeros(0, 1)
     mapped = [v for v in (p, w) if isinstance(v, ca.MX)]
-    acc = ca.Function("step", [s, *mapped], hyper.call([s, p, w])).mapaccum("acc", n_hyper)
+    # named for blocks.csplit: the loop's copying code compiles at -O1 in units of its own
+    acc = ca.Function(f"step{LOOP_MARK}", [s, *mapped], hyper.call([s, p, w])).mapaccum(
+        f"acc{LOOP_MARK}", n_hyper)
     S, P = ca.MX.sym("S", lay.size), ca.MX.sym("P", lay.n_tunable)
     W = ca.MX.sym("W", lay.n_stream, n_hyper)
     args = [S] + ([ca.repmat(P, 1, n_hyper)] if lay.n_tunable else []) + (
