@@ -250,3 +250,48 @@ def test_no_margin_or_release_keeps_the_loop_on_the_panda():
     assert got["lost"] and got["t_end"] == pytest.approx(shipped["t_end"], abs=1e-9)
     assert got["first_two_active"] == pytest.approx(shipped["first_two_active"], abs=1e-9)
     assert got["max_exact"] == pytest.approx(shipped["max_exact"], rel=1e-9)
+
+
+def test_with_a_reach_the_run_finishes_below_the_bound_at_the_corner():
+    """docs/comparison.md, "Not following it": the shipped rows (docs/figures/panda/reach.json,
+    `with_reach` of docs/examples/adaptive_exact_panda_lost.py) are the page's table, and the
+    default setting with the reach rerun gives its row: it finishes, and its gain is below the
+    exact bound exactly at the ticks where the bound is past the reach."""
+    import json
+    import re
+    import runpy
+    from pathlib import Path
+
+    from diagrams.fig1.margin import margin_table
+
+    docs = Path(__file__).resolve().parents[1] / "docs"
+    rows = json.loads((docs / "figures" / "panda" / "reach.json").read_text())
+    script = runpy.run_path(str(docs / "examples" / "adaptive_exact_panda_lost.py"))
+    assert [(r["margin"], r["release"], r["floor"]) for r in rows[1:]] == [
+        tuple(s) for s in script["REACH_SETTINGS"]]
+    page = (docs / "comparison.md").read_text()
+    block = re.search(r"<!-- BEGIN generated:reach -->\n(.*?)<!-- END generated:reach", page,
+                      re.S)
+    assert block is not None and block.group(1) == margin_table(rows)
+    from diagrams.fig1.margin import goals, row_of
+
+    setting, reach = script["REACH_SETTINGS"][0], script["REACH"]
+    assert setting == (EXACT_MARGIN, EXACT_RELEASE, 0.01)
+    build, analyse = comparison()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        run = run_variant("adaptive-exact", build, analyse, timed=False, mode="interpreted",
+                          reach=reach)
+    row = row_of(run, setting)
+    assert {**row, "reach": reach, "goals": goals(row, rows[0])} == rows[1]
+    assert row["finished"] and row["exact_ticks_below"] > 0
+    # below the bound exactly where the bound is past the reach, and there the fixed gain
+    res = run.analysis.results
+    for law, fixed in (("pca", run.model.params.u_SMp), ("rrs", run.model.params.u_SMb)):
+        gain, exact = res[f"{law}.law.gain"][:, 0], res[f"{law}.law.exact_bound"][:, 0]
+        on = (res[f"{law}.law.phi"] >= 0).any(axis=1) & (res[f"{law}.law.exact_feasible"][:, 0]
+                                                         > 0.5)
+        past = on & (exact > reach * fixed)
+        assert ((gain < exact) & on).sum() == past.sum() and (gain[past] == fixed).all()
+        assert (gain[on & ~past] >= (1 + EXACT_MARGIN) * exact[on & ~past] * (1 - 1e-12)).all()
+    assert past.sum() == row["exact_ticks_below"]  # all of them RRS ticks

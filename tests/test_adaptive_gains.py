@@ -32,6 +32,18 @@ def test_gain_rises_at_once_decays_filtered_and_holds_without_a_bound():
     assert lw.initial_state().tolist() == [0.01]
 
 
+def test_a_bound_beyond_reach_is_not_followed():
+    """`AdaptiveGain.reach`: a bound above reach x the fixed amplitude (0.15) gets the fixed
+    amplitude, as an undefined one; at or below it the gain follows as without a reach."""
+    lw = PCASwitchingLaw(pca_canvas(), 0.15, 20.0, period=T,
+                         adaptive=AdaptiveGain(0.2, 0.01, 0.05, reach=10.0))
+    free = law()
+    x = np.array([1.0])
+    assert lw._gain(x, 1.5)[0] == free._gain(x, 1.5)[0] == pytest.approx(1.8)  # 1.5 = 10 x 0.15
+    assert lw._gain(x, 1.5000001)[0] == 0.15 and free._gain(x, 1.5000001)[0] > 1.8
+    assert lw._gain(x, 0.5)[0] == free._gain(x, 0.5)[0]
+
+
 def test_law_applies_the_adaptive_amplitude_and_keeps_it_as_state():
     lw = law()
     p, pd, z = np.array([0.78, 0.06, 0.0]), np.array([0.0, 1.0, 0.0]), np.zeros(3)
@@ -50,6 +62,8 @@ def test_law_applies_the_adaptive_amplitude_and_keeps_it_as_state():
     (AdaptiveGain(0.2, 0.0, 0.05), {}, "AdaptiveGain.floor must be finite and > 0"),
     (AdaptiveGain(0.2, 0.01, math.inf), {}, "AdaptiveGain.release"),
     (AdaptiveGain(0.2, 0.01, 0.05), {"check_bound": False}, "need check_bound=True"),
+    (AdaptiveGain(0.2, 0.01, 0.05, reach=0.0), {}, "AdaptiveGain.reach must be None or"),
+    (AdaptiveGain(0.2, 0.01, 0.05, reach=math.nan), {}, "AdaptiveGain.reach must be None or"),
     ({"margin": 0.2}, {}, "'adaptive' must be an AdaptiveGain"),
 ])
 def test_bad_adaptive_options_are_refused_by_name(adaptive, kw, match):

@@ -145,11 +145,12 @@ def test_switching_laws_symbolic_equal_numeric_where_active(case, law):
     from blocks.scheme.switching import AdaptiveGain
 
     extra = {"m": block.m} if law == "rrs.law" else {}
-    for ceiling, follow in ((None, "paper"), (2.0 * block.amplitude, "paper"), (None, "exact")):
+    for ceiling, follow, reach in ((None, "paper", None), (2.0 * block.amplitude, "paper", None),
+                                   (None, "exact", None), (None, "exact", 0.5)):
         _adaptive_symbolic_equals_numeric(type(block)(
             block.cset, block.amplitude, block.alpha, period=block.period,
-            adaptive=AdaptiveGain(0.2, 0.5 * block.amplitude, 0.05, ceiling, follow), **extra),
-            flat, res, law, picked + _failing_ticks(res, law))
+            adaptive=AdaptiveGain(0.2, 0.5 * block.amplitude, 0.05, ceiling, follow, reach),
+            **extra), flat, res, law, picked + _failing_ticks(res, law))
 
 
 def _failing_ticks(res, law):

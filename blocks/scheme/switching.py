@@ -23,6 +23,8 @@ release, ceiling, follow)`` a law applies at tick k the amplitude
     a        = exp(−T / release)
 
 (target_k = 0 when nothing is active); ``follow`` is "paper" (eqs 22-23 / 30-31) or "exact".
+With ``reach`` (optional) a bound above ``reach`` times the fixed amplitude is not followed:
+the law applies the fixed amplitude there.
 The rise to a higher bound is immediate and only the decay is low-pass filtered: a filtered
 rise would lag a rising bound and leave the gain below it. The ceiling (optional) caps the
 gain; at the ceiling the gain may be below the bound, and the bound monitor reports those
@@ -85,6 +87,11 @@ class AdaptiveGain:
     follow : str
         The bound followed: "paper" (eqs 22-23 / 30-31) or "exact"
         (`blocks.constraints.exact`).
+    reach : float or None
+        Largest bound followed, as a multiple of the law's fixed amplitude (> 0), or None for
+        none. Where the bound exceeds it the law applies its fixed amplitude, as where the
+        bound is undefined, and the bound monitor reports those ticks below the bound: a
+        limit, for bounds the sampled loop cannot apply (docs/comparison.md, the Panda).
     """
 
     margin: float
@@ -92,6 +99,7 @@ class AdaptiveGain:
     release: float
     ceiling: float | None = None
     follow: str = "paper"
+    reach: float | None = None
 
     def checked(self, who: str) -> AdaptiveGain:
         """Itself, or a `ParameterError` naming the bad field."""
@@ -109,6 +117,10 @@ class AdaptiveGain:
                                   and c > self.floor):
             raise ParameterError(f"{who}: AdaptiveGain.ceiling must be None or finite and > "
                                  f"floor ({self.floor}), got {c!r}")
+        r = self.reach
+        if r is not None and not (isinstance(r, (int, float)) and math.isfinite(r) and r > 0):
+            raise ParameterError(f"{who}: AdaptiveGain.reach must be None or finite and > 0, "
+                                 f"got {r!r}")
         if self.follow not in BOUNDS:
             raise ParameterError(f"{who}: AdaptiveGain.follow must be one of {BOUNDS}, got "
                                  f"{self.follow!r}")
@@ -270,6 +282,8 @@ class BoundReporting:
         gain = xp.maximum(xp.maximum(a.floor, target), filtered)
         if a.ceiling is not None:
             gain = xp.minimum(gain, a.ceiling)
+        if a.reach is not None:  # a bound past the reach is not followed (AdaptiveGain.reach)
+            defined = xp.logical_and(defined, bound <= a.reach * fixed)
         return xp.select(defined, xp.vector(gain), fixed)
 
     def _bound_outputs(self, res: Any, x: Any) -> tuple[np.ndarray, ...]:

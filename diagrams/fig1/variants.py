@@ -44,7 +44,8 @@ EXACT_RELEASE = 0.2
 
 def use_adaptive_gains(model: Fig1Model, margin: float = 0.2, floor_pc: float | None = None,
                        floor_rr: float | None = None, release: float = 0.05,
-                       ceiling: float | None = 1.0, follow: str = "paper") -> Fig1Model:
+                       ceiling: float | None = 1.0, follow: str = "paper",
+                       reach: float | None = None) -> Fig1Model:
     """Give the PCA and RRS switching laws adaptive amplitudes (in place; returns ``model``).
 
     Parameters
@@ -62,6 +63,9 @@ def use_adaptive_gains(model: Fig1Model, margin: float = 0.2, floor_pc: float | 
         high (see docs/comparison.md for what that does on Section 7).
     follow : str
         The bound followed: "paper" (eqs 22-23, 30-31) or "exact".
+    reach : float or None
+        Largest bound followed, as a multiple of the fixed amplitude; above it the law applies
+        the fixed amplitude (`AdaptiveGain.reach`). None: follow the bound however high.
     """
     p = model.params
     T = p.T_s
@@ -69,29 +73,31 @@ def use_adaptive_gains(model: Fig1Model, margin: float = 0.2, floor_pc: float | 
     pca.replace("law", PCASwitchingLaw(
         model.pca_constraints, p.u_SMp, p.alpha_PC, check_bound=True,
         adaptive=AdaptiveGain(margin, floor_pc or 0.01 * p.u_SMp, release,
-                              None if ceiling is None else ceiling * p.u_SMp, follow),
+                              None if ceiling is None else ceiling * p.u_SMp, follow, reach),
         period=T))
     rrs.replace("law", RRSSwitchingLaw(
         model.rrs_constraints, p.u_SMb, p.alpha_RR, m=model.task.p.size1(), check_bound=True,
         adaptive=AdaptiveGain(margin, floor_rr or 0.01 * p.u_SMb, release,
-                              None if ceiling is None else ceiling * p.u_SMb, follow),
+                              None if ceiling is None else ceiling * p.u_SMb, follow, reach),
         period=T))
     return model
 
 
 def use_exact_adaptive_gains(model: Fig1Model, margin: float = EXACT_MARGIN,
-                             release: float = EXACT_RELEASE, floor: float = 0.01
-                             ) -> Fig1Model:
+                             release: float = EXACT_RELEASE, floor: float = 0.01,
+                             reach: float | None = None) -> Fig1Model:
     """`use_adaptive_gains` following the exact bound (`blocks.constraints.exact`) with the
     relative ``margin``, the ``release`` time constant (s) and no ceiling (the
     ``adaptive-exact`` variant of ``smcosim compare``); ``floor`` is the smallest amplitude as
     a fraction of the fixed ones. The defaults are the setting of the margin study
-    (`diagrams.fig1.margin`, docs/comparison.md) that meets the goals on Section 7.
+    (`diagrams.fig1.margin`, docs/comparison.md) that meets the goals on Section 7. ``reach``
+    (default None: none) is `AdaptiveGain.reach`, a limit: a bound above ``reach`` times the
+    fixed amplitude is not followed (the fixed amplitude is applied there).
     """
     p = model.params
     return use_adaptive_gains(model, margin=margin, floor_pc=floor * p.u_SMp,
                               floor_rr=floor * p.u_SMb, release=release, ceiling=None,
-                              follow="exact")
+                              follow="exact", reach=reach)
 
 
 def qp_conditioning(model: Fig1Model, solver: str = "daqp") -> Diagram:
