@@ -287,6 +287,7 @@ def test_with_a_reach_the_run_finishes_below_the_bound_at_the_corner():
     assert row["finished"] and row["exact_ticks_below"] > 0
     # below the bound exactly where the bound is past the reach, and there the fixed gain
     res = run.analysis.results
+    past_ticks = {}
     for law, fixed in (("pca", run.model.params.u_SMp), ("rrs", run.model.params.u_SMb)):
         gain, exact = res[f"{law}.law.gain"][:, 0], res[f"{law}.law.exact_bound"][:, 0]
         on = (res[f"{law}.law.phi"] >= 0).any(axis=1) & (res[f"{law}.law.exact_feasible"][:, 0]
@@ -294,4 +295,23 @@ def test_with_a_reach_the_run_finishes_below_the_bound_at_the_corner():
         past = on & (exact > reach * fixed)
         assert ((gain < exact) & on).sum() == past.sum() and (gain[past] == fixed).all()
         assert (gain[on & ~past] >= (1 + EXACT_MARGIN) * exact[on & ~past] * (1 - 1e-12)).all()
-    assert past.sum() == row["exact_ticks_below"]  # all of them RRS ticks
+        past_ticks[law] = int(past.sum())
+    assert past_ticks["pca"] == 0 and past_ticks["rrs"] == row["exact_ticks_below"]
+    # the goal table's column for the default setting with the reach quotes its row
+    d, f = rows[1], rows[0]
+    column = page[page.index("| goal (Panda) |"):page.index("\nWhy, measured on that run")]
+    tv = d["qd_d_total_variation"] / f["qd_d_total_variation"] - 1
+    for quoted in (f"| t = {d['t_finish']:.4g} s | yes |",
+                   f"| {d['exact_ticks_below']} RRS ticks below: those where the bound is past "
+                   f"{d['reach']:g} x {run.model.params.u_SMb:g} | **no** |",
+                   f"max {1e3 * d['tracking_error_max']:.3g} / RMS "
+                   f"{1e3 * d['tracking_error_rms']:.3g} mm", f"{d['qd_d_total_variation']:.3g} "
+                   f"({100 * tv:+.1f}%) | **no** |",
+                   f"tool point {1e3 * d['max_violation']['workspace at p']:.3g} mm, C-space `pe` "
+                   f"{1e3 * d['max_violation']['C-space pe']:.3g} mm (fixed: 0); "
+                   f"{d['claims_held']} of 13 claims"):
+        assert quoted in column, quoted
+    assert d["goals"]["finishes"] and d["goals"]["tracking_within_10_percent"]
+    assert not (d["goals"]["never_below_exact_bound"] or d["goals"]["total_variation_lower"]
+                or d["goals"]["constraints_as_fixed"])
+    assert f["max_violation"]["C-space pe"] == 0.0
