@@ -60,15 +60,16 @@ _DTYPE, _NDIM, _NBYTES = attrgetter("dtype"), attrgetter("ndim"), attrgetter("nb
 def _joined(vs: list[Any], want: tuple[int, ...]) -> np.ndarray | None:
     """The samples ``vs`` as one ``(len(vs),) + want`` array by joining their bytes, when
     every one is a C-contiguous float64 `numpy.ndarray` of shape ``want`` (read off its type,
-    dtype, ndim, nbytes and, for a matrix, its length: no shape tuple per sample); None
-    otherwise (the caller then checks each sample). About 4x cheaper than `numpy.array` of
-    the list, which discovers the shape of every sample (docs/performance.md)."""
+    dtype, ndim, length and, for a matrix, nbytes: no shape tuple per sample, the cheapest
+    checks per sample); None otherwise (the caller then checks each sample). Fewer
+    instructions than `numpy.array` of the list, which discovers the shape of every sample
+    (docs/performance.md)."""
     if len(want) > 2 or not vs:
         return None
-    nbytes = 8 * math.prod(want)
     if (set(map(type, vs)) != {np.ndarray} or set(map(_DTYPE, vs)) != {_F64}
-            or set(map(_NDIM, vs)) != {len(want)} or set(map(_NBYTES, vs)) != {nbytes}
-            or (len(want) == 2 and set(map(len, vs)) != {want[0]})):
+            or set(map(_NDIM, vs)) != {len(want)}
+            or (want and set(map(len, vs)) != {want[0]})
+            or (len(want) == 2 and set(map(_NBYTES, vs)) != {8 * want[0] * want[1]})):
         return None
     try:
         data = b"".join(vs)  # each sample's buffer: refused (TypeError) unless C-contiguous

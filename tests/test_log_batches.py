@@ -54,26 +54,31 @@ def test_every_layout_and_dtype_is_logged_as_returned_across_batches():
 
 
 class Swap(Block):
-    """A (2, 3) output that becomes (3, 2) at t = 1.5 s: as many bytes, another shape."""
+    """A (2, 3) output that becomes ``late(m)`` at t = 1.5 s."""
 
     y = Output((2, 3), feedthrough=True)
 
-    def __init__(self) -> None:
+    def __init__(self, late) -> None:
         super().__init__(period=0.001)
+        self.late = late
 
     def output(self, t, x, u):
         m = _sample(t)
-        return m.T.copy() if t >= 1.5 else m
+        return self.late(m) if t >= 1.5 else m
 
 
-def test_a_sample_of_another_shape_but_as_many_bytes_is_refused_by_name():
+@pytest.mark.parametrize(("late", "shape"), [
+    (lambda m: m.T.copy(), "(3, 2)"),  # as many bytes, another length
+    (lambda m: np.hstack([m, m[:, :1]]), "(2, 4)"),  # the same length, more bytes
+])
+def test_a_sample_of_another_shape_is_refused_by_name(late, shape):
     d = Diagram("swap")
-    d.add(s=Swap())
+    d.add(s=Swap(late))
     with pytest.raises(OutputShapeError) as info:
         Simulator(d, progress=False).run(3.0)
     err = info.value
     assert err.block == "s" and err.time == pytest.approx(1.5)
-    assert "shape (3, 2), declared (2, 3)" in str(err)
+    assert f"shape {shape}, declared (2, 3)" in str(err)
     kept = err.results["s.y"]
     assert len(kept) == 1500
     np.testing.assert_array_equal(kept, np.array([_sample(t) for t in err.results.time("s.y")]))
