@@ -15,6 +15,7 @@ Function (and generate the same C).
 from __future__ import annotations
 
 import sys
+import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -43,13 +44,25 @@ def kept_function(name: str, sources: Sequence[str], params: object,
 
     ``build`` must depend on nothing else (no global state, no file, no environment), since
     the entry is reused whenever those are equal.
+
+    Warns
+    -----
+    RuntimeWarning
+        When the entry cannot be read or written (the Function is then built for this
+        process only, and built again by the next).
     """
     key = key_of(ca.__version__, name, repr(params), *(_source(m) for m in sources))
     fn = _kept.get(key)
     if fn is None:
-        path = fetch(cache_dir() / f"sym_{name}_{key}.casadi",
-                     lambda part: part.write_text(build().serialize()),
-                     {"function": name, "casadi": ca.__version__, "params": repr(params)},
-                     f"symbolic function {name!r}")
-        fn = _kept[key] = ca.Function.deserialize(path.read_text())
+        try:
+            path = fetch(cache_dir() / f"sym_{name}_{key}.casadi",
+                         lambda part: part.write_text(build().serialize()),
+                         {"function": name, "casadi": ca.__version__, "params": repr(params)},
+                         f"symbolic function {name!r}")
+            text = path.read_text()
+        except OSError as exc:  # a full disk, say: build it for this process only
+            warnings.warn(f"symbolic function {name!r}: not kept in the cache ({exc}); built "
+                          "for this process", RuntimeWarning, stacklevel=2)
+            text = build().serialize()
+        fn = _kept[key] = ca.Function.deserialize(text)
     return fn

@@ -53,6 +53,17 @@ def test_a_damaged_entry_is_rebuilt_with_a_warning(empty_cache):
     assert float(f(2.0)) == 12.0 and builds == [3.0, 3.0]
 
 
+def test_a_cache_that_cannot_be_written_builds_for_this_process(empty_cache, monkeypatch):
+    def full(*_a, **_k):
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(symbolic_cache, "fetch", full)
+    builds: list[float] = []
+    with pytest.warns(RuntimeWarning, match="'square'.*No space left"):
+        f = kept_function("square", [__name__], 3.0, _square(builds, 3.0))
+    assert float(f(2.0)) == 12.0 and builds == [3.0]
+    assert not list(empty_cache.glob("sym_*"))
+
+
 def test_the_kept_exact_bound_gives_the_bits_of_the_written_out_form(empty_cache):
     n, tol = 5, 1e-9
     t, g, a = ca.SX.sym("t", n), ca.SX.sym("g", n, n), ca.SX.sym("a", n)
