@@ -12,6 +12,10 @@ sides alternate, ``--rounds`` children each; the best per block is kept, with th
 load (``os.getloadavg``) before and after.
 
     python bench/scheme_laws.py --base /path/to/old/checkout [--rounds 3] [--json]
+    python bench/scheme_laws.py --base /path/to/old/checkout --callgrind --segment 3 --reps 2
+
+``--callgrind``: instructions per firing instead (one child per side under valgrind's
+callgrind, its counts dumped between the blocks' replays: load-independent).
 
 Without ``--base`` the one side is this file's checkout.
 """
@@ -23,6 +27,7 @@ import json
 import os
 import subprocess
 import sys
+import tempfile
 import time
 import warnings
 from pathlib import Path
@@ -62,8 +67,10 @@ def _record(segment: float) -> dict[str, list[tuple[Any, ...]]]:
     return calls
 
 
-def child(segment: float, reps: int) -> dict[str, Any]:
-    """One side: µs of CPU per firing of each recorded block (best of ``reps`` replays)."""
+def child(segment: float, reps: int, marks: bool = False) -> dict[str, Any]:
+    """One side: µs of CPU per firing of each recorded block (best of ``reps`` replays).
+    ``marks``: call ``os.getppid()`` before each block's replays and after the last, the
+    points where ``valgrind --tool=callgrind --dump-before=getppid`` dumps its counts."""
     warnings.simplefilter("ignore")  # the run's BoundWarning is a result, not a bench concern
     calls = _record(segment)
     firings = {}
@@ -71,6 +78,8 @@ def child(segment: float, reps: int) -> dict[str, Any]:
     for name, log in calls.items():
         fired = sum(1 for c in log if c[0].__name__ == "output") or len(log)
         best = float("inf")
+        if marks:
+            os.getppid()
         for _ in range(reps):
             c0 = time.process_time()
             for fn, t, x, u in log:
@@ -78,7 +87,29 @@ def child(segment: float, reps: int) -> dict[str, Any]:
             best = min(best, time.process_time() - c0)
         out[name] = best / fired * 1e6
         firings[name] = fired
-    return {"per_firing_cpu_us": out, "firings": firings}
+    if marks:
+        os.getppid()
+    return {"per_firing_cpu_us": out, "firings": firings, "order": list(calls)}
+
+
+def _callgrind_side(path: str, segment: float, reps: int, folder: str) -> dict[str, float]:
+    """Instructions per firing of each block (callgrind, its counts dumped at the marks of
+    `child`: part 1 is the start and the recorded run, part 2 + j block j's replays)."""
+    env = dict(os.environ, PYTHONPATH=path)
+    out = Path(folder) / "cg.out"
+    got = subprocess.run(["valgrind", "--tool=callgrind", "--dump-before=getppid",
+                          f"--callgrind-out-file={out}", sys.executable, __file__, "--child",
+                          str(segment), str(reps), "marks"],
+                         env=env, capture_output=True, text=True, check=True)
+    res = json.loads(got.stdout.strip().splitlines()[-1])
+    parts = {}
+    for f in Path(folder).glob("cg.out*"):
+        text = f.read_text(errors="replace")
+        part = int(text.split("\npart: ", 1)[1].split()[0])
+        parts[part] = int(text.split("\nsummary: ", 1)[1].split()[0])
+        f.unlink()
+    return {name: parts[2 + j] / (reps * res["firings"][name])
+            for j, name in enumerate(res["order"])}
 
 
 def _side(path: str, segment: float, reps: int) -> dict[str, Any]:
@@ -96,10 +127,25 @@ def main() -> None:
                     help="seconds of Section 7 recorded (at most: to the path's end)")
     ap.add_argument("--reps", type=int, default=5, help="replays of the recorded calls")
     ap.add_argument("--json", action="store_true")
-    ap.add_argument("--child", nargs=2, help=argparse.SUPPRESS)
+    ap.add_argument("--callgrind", action="store_true",
+                    help="instructions per firing under valgrind's callgrind instead "
+                         "(load-independent; slow: use a short --segment)")
+    ap.add_argument("--child", nargs="+", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child:
-        print(json.dumps(child(float(args.child[0]), int(args.child[1]))))
+        print(json.dumps(child(float(args.child[0]), int(args.child[1]),
+                               len(args.child) > 2)))
+        return
+    if args.callgrind:
+        here = str(Path(__file__).resolve().parent.parent)
+        sides = {"A": args.base, "B": here} if args.base else {"B": here}
+        cg: dict[str, Any] = {"segment_s": args.segment, "reps": args.reps}
+        for key, path in sides.items():
+            with tempfile.TemporaryDirectory() as folder:
+                cg[key] = _callgrind_side(path, args.segment, args.reps, folder)
+        if args.base:
+            cg["ratio_B_over_A"] = {n: cg["B"][n] / cg["A"][n] for n in cg["B"]}
+        print(json.dumps(cg, indent=1))
         return
     here = str(Path(__file__).resolve().parent.parent)
     sides = {"A": args.base, "B": here} if args.base else {"B": here}
