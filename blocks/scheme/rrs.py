@@ -84,8 +84,8 @@ class NullSpace(Block):
         return self.X(held(q), jp.copy(), B.copy())  # own arrays: the solver's are reused
 
     def output(self, t: float, x: Any, u: Any) -> tuple[np.ndarray, np.ndarray]:
-        _, jp, B = self._basis(x, u.q)  # unpacked: cheaper than two field reads
-        return jp, B
+        b = self._basis(x, u.q)
+        return b.jpinv, b.B
 
     def update(self, t: float, x: Any, u: Any) -> Any:
         return self._basis(x, u.q)
@@ -206,15 +206,13 @@ class RRSSwitchingLaw(BoundReporting, Block):
         return held(q), held(qd), held(B), action, phi.copy(), any_active, k
 
     def update(self, t: float, x: Any, u: Any) -> Any:
-        last, gain = x  # X(held, gain), unpacked: cheaper than two field reads
-        h = self._held(last, u)
+        h = self._held(x.held, u)
         if self.adaptive is None:
-            return x if h is last else self.X(h, gain)
-        return self.X(h, self._from_held(h, gain, u)[4])
+            return x if h is x.held else self.X(h, x.gain)
+        return self.X(h, self._from_held(h, x.gain, u)[4])
 
     def _law(self, x: Any, u: Any) -> tuple[np.ndarray, ...]:
-        last, gain = x
-        return self._from_held(self._held(last, u), gain, u)
+        return self._from_held(self._held(x.held, u), x.gain, u)
 
     def _from_held(self, h: tuple[Any, ...], x: Any, u: Any) -> tuple[np.ndarray, ...]:
         """The outputs from the held evaluation ``h`` and the gain state ``x``."""
