@@ -191,3 +191,28 @@ def test_nullspace_twin_agrees():
         for w, g in zip(want, fns["output"](0.0, xs, q), strict=True):
             assert np.allclose(np.ravel(w), g.full().ravel(), rtol=1e-10, atol=1e-12)
         x = ns.update(0.0, x, ns.input_tuple(q))
+
+
+def test_every_tunable_block_of_the_project_takes_its_parameters_as_p():
+    """No block of the project relies on the compiled mode setting its tunable attributes to
+    symbols while it is traced (blocks.symbolic.tunable_symbols, kept for users' blocks):
+    every class that declares ``tunable`` takes them as ``p`` (blocks.symbolic.parameter_tuple)."""
+    import inspect
+
+    import blocks.library
+    import blocks.robot
+    import blocks.scheme  # noqa: F401 - the classes below are found as subclasses
+    from blocks.core import Block
+
+    def subclasses(cls):
+        for sub in cls.__subclasses__():
+            yield sub
+            yield from subclasses(sub)
+
+    tunable = {c for c in subclasses(Block) if c.tunable and c.__module__.startswith("blocks.")}
+    assert {JointSpeedLaw, WorkspaceSpeedLaw, PCASwitchingLaw, RRSSwitchingLaw} <= tunable
+    for cls in tunable:
+        methods = [getattr(cls, m) for m in ("symbolic_output", "symbolic_update",
+                                             "symbolic_derivative")
+                   if getattr(cls, m) is not getattr(Block, m)]
+        assert any("p" in inspect.signature(m).parameters for m in methods), cls
