@@ -137,10 +137,9 @@ class RRSSwitchingLaw(BoundReporting, Block):
         Task coordinates.
     check_bound : bool
         Evaluate the eq (30)-(31) bound and the exact one at active ticks.
-    adaptive : AdaptiveGain, optional
-        Follow a bound instead of the fixed ``amplitude`` (`blocks.scheme.switching`).
-    check : str
-        The bound the run's `BoundWarning` is about: "exact" (default) or "paper".
+    adaptive, check
+        As for `PCASwitchingLaw`: an optional `AdaptiveGain`, and the bound ("exact" or
+        "paper") the run's `BoundWarning` is about.
     period : float, keyword-only
         Sample period T_RR, s.
 
