@@ -13,7 +13,7 @@ JSON object (``variants``: name -> compile_s, per_tick_us, per_tick_best_us; ``c
 
 ``--units``: instead, the compiler CPU seconds (``os.times`` of the compiler, so less
 sensitive to the machine's load than wall time) of each unit of the default build
-(`blocks.csplit.units`: the ``*_rare`` functions in a unit of their own at ``-O1``) and of
+(`blocks.csplit.units`: the ``*_rare`` functions in units of their own at ``-O1``...) and of
 the same file split without that unit, all at ``-O2``, ``--rounds`` times alternating
 (``units_cpu_s``: "rare_apart" / "lines_only" -> one list of per-unit seconds per round).
 
@@ -36,7 +36,7 @@ import casadi as ca
 import numpy as np
 
 from blocks.compiled import c_compiler
-from blocks.csplit import RARE_FLAGS, compile_parallel, units
+from blocks.csplit import compile_parallel, units
 from diagrams.cases.section7 import build_section7
 from diagrams.compiled import CompiledSimulator
 from diagrams.compiled import runner as compiled_runner
@@ -158,11 +158,11 @@ def measure_units(rounds: int, parts: int) -> dict:
         for _ in range(rounds):
             for name, pieces in splits.items():
                 cpu = []
-                for k, (src, rare) in enumerate(pieces or []):
+                for k, (src, extra) in enumerate(pieces or []):
                     part = Path(tmp) / f"{name}{k}.c"
                     part.write_text(src)
                     t0 = os.times()
-                    subprocess.run([cc, "-O2", "-fPIC", *(RARE_FLAGS if rare else ()), "-c",
+                    subprocess.run([cc, "-O2", "-fPIC", *extra, "-c",
                                     str(part), "-o", str(part.with_suffix(".o"))], check=True)
                     t1 = os.times()
                     cpu.append(round(t1.children_user + t1.children_system

@@ -11,15 +11,17 @@ every function is unchanged, so the library computes the same numbers as the one
 
 Functions whose CasADi name ends in ``_rare`` (the branches of `blocks.symbolic.only_where`,
 taken at few ticks: a switching law's u+ bounds, tens of thousands of lines of straight-line
-code), and the functions that only they call, go to a unit of their own, compiled with
-``-O1`` after the caller's flags: it takes about half the time of ``-O2`` on that code
-(measured, docs/performance.md), and no optimisation level changes a result (no
-``-ffast-math``; the round-off tests build at other levels). So do the functions whose name
-contains ``_chunkloop`` (`LOOP_MARK`: the tower of unrolled loops CasADi's ``mapaccum``
-builds around a fused diagram's hyperperiod, thousands of lines that only move data between
-the steps and the result arrays, which gcc takes three times as long to compile at ``-O2``
-for no measured gain; the functions they call are not moved). The other units keep the
-caller's flags.
+code) go to units of their own, compiled with `RARE_FLAGS` (``-O1``) after the caller's
+flags: it takes about half the time of ``-O2`` on that code (measured, docs/performance.md),
+and no optimisation level changes a result (no ``-ffast-math``; the round-off tests build at
+other levels). So do the functions whose name contains ``_chunkloop`` (`LOOP_MARK`: the
+tower of unrolled loops CasADi's ``mapaccum`` builds around a fused diagram's hyperperiod,
+thousands of lines that only move data between the steps and the result arrays, which gcc
+takes three times as long to compile at ``-O2`` for no measured gain; the functions they
+call are not moved). The functions that only the ``*_rare`` ones call (their helpers: the
+pieces of the exact bound's simplex, run at a fraction of the rare ticks) go to units
+compiled with `HELPER_FLAGS` (``-O0``: a third of the ``-O1`` time, and no measured cost
+per tick on Section 7). The other units keep the caller's flags.
 
 A file whose layout is not the one expected (anything but functions, comments and blank
 lines between the head and the API) is not split: `split_c` returns None and the caller
@@ -33,13 +35,16 @@ import subprocess
 from collections.abc import Sequence
 from pathlib import Path
 
-__all__ = ["LOOP_MARK", "RARE_SUFFIX", "compile_parallel", "split_c", "units"]
+__all__ = ["HELPER_FLAGS", "LOOP_MARK", "RARE_FLAGS", "RARE_SUFFIX", "compile_parallel",
+           "split_c", "units"]
 
 #: CasADi functions named ``*_rare`` are compiled in a unit of their own with `RARE_FLAGS`.
 RARE_SUFFIX = "_rare"
 #: So are those whose name contains this (data movement only; the module docstring).
 LOOP_MARK = "_chunkloop"
 RARE_FLAGS = ("-O1",)
+#: Flags of the units of the functions called only from ``*_rare`` ones.
+HELPER_FLAGS = ("-O0",)
 
 _FUNC = re.compile(r"^static int (casadi_f\d+)\((.*)\) \{$")
 _HELPER = re.compile(r"^(casadi_real|casadi_int|void|int) casadi_\w+\(")
@@ -54,12 +59,14 @@ def split_c(text: str, parts: int) -> list[str] | None:
     return None if out is None else [src for src, _ in out]
 
 
-def units(text: str, parts: int, rare_apart: bool = True) -> list[tuple[str, bool]] | None:
-    """``text`` as C files: ``(source, rare)`` pairs, ``rare`` True for the units compiled
-    with `RARE_FLAGS`: the ``*_rare`` functions, their helpers and the `LOOP_MARK` ones
-    (with ``rare_apart``; module docstring: up to ``parts`` of them, the bulk of a fused
-    diagram's code), the others spread over ``parts - 1`` units (``parts`` without such
-    functions); None when the file does not split (or would be one unit)."""
+def units(text: str, parts: int, rare_apart: bool = True
+          ) -> list[tuple[str, tuple[str, ...]]] | None:
+    """``text`` as C files: ``(source, flags)`` pairs, ``flags`` the compiler flags added
+    after the caller's (with ``rare_apart``, module docstring): `RARE_FLAGS` for the units of
+    the ``*_rare`` and `LOOP_MARK` functions, `HELPER_FLAGS` for those of the rare ones'
+    helpers (up to ``parts`` units each: the bulk of a fused diagram's code), ``()`` for the
+    others, spread over ``parts - 1`` units (``parts`` without such functions); None when
+    the file does not split (or would be one unit)."""
     lines = text.split("\n")
     first = next((i for i, ln in enumerate(lines) if _FUNC.match(ln)), None)
     if first is None or (parts < 2 and not rare_apart):
@@ -94,21 +101,24 @@ def units(text: str, parts: int, rare_apart: bool = True) -> list[tuple[str, boo
         else:
             return None  # something this splitter does not know: compile the file whole
     tail = pending + lines[i:]
-    rare_names = _only_called_from(funcs, rare_names, tail) | loop_names
+    helper_names = _only_called_from(funcs, rare_names, tail) - rare_names
+    rare_names |= loop_names
     rare = [(f, body) for f, body in funcs if f in rare_names]
-    funcs = [(f, body) for f, body in funcs if f not in rare_names]
-    n_rare = min(len(rare), max(1, parts)) if rare else 0  # the rare code is the bulk
+    helpers = [(f, body) for f, body in funcs if f in helper_names]
+    funcs = [(f, body) for f, body in funcs if f not in rare_names | helper_names]
+    n_rare, n_helpers = (min(len(fs), max(1, parts)) for fs in (rare, helpers))
     parts = max(1, parts - 1) if rare and parts > 1 else parts
     if len(funcs) < parts or (parts < 2 and not rare):
         return None
-    bins = _spread(funcs, parts) + _spread(rare, n_rare)
+    bins = _spread(funcs, parts) + _spread(rare, n_rare) + _spread(helpers, n_helpers)
+    flags = [()] * parts + [RARE_FLAGS] * n_rare + [HELPER_FLAGS] * n_helpers
     decl = ["", *protos, ""]
     out = ["\n".join(head + decl + bins[0] + tail)]
     out += ["\n".join(_without_exports(head) + decl + b) for b in bins[1:]]
     if "#ifdef __cplusplus" in text:  # the head opens extern "C" {: close it in the others
         for k in range(1, len(out)):
             out[k] += "\n#ifdef __cplusplus\n} /* extern \"C\" */\n#endif\n"
-    return [(src, k >= parts) for k, src in enumerate(out)]
+    return list(zip(out, flags, strict=True))
 
 
 def _spread(funcs: list[tuple[str, list[str]]], n: int) -> list[list[str]]:
@@ -173,12 +183,12 @@ def compile_parallel(c_file: Path, out: Path, cc: str, flags: Sequence[str], par
         return
     objs, procs = [], []
     failed = None
-    for k, (src, rare) in enumerate(pieces):
+    for k, (src, extra) in enumerate(pieces):
         part = c_file.with_name(f"{c_file.stem}_part{k}.c")
         part.write_text(src)
         obj = part.with_suffix(".o")
         objs.append(str(obj))
-        procs.append(subprocess.Popen([cc, *flags, *(RARE_FLAGS if rare else ()), "-c",
+        procs.append(subprocess.Popen([cc, *flags, *extra, "-c",
                                        str(part), "-o", str(obj)],
                                       stdout=subprocess.PIPE, stderr=subprocess.PIPE))
         if parts < 2 or k == len(pieces) - 1:  # one process at a time when asked for one

@@ -238,11 +238,11 @@ def test_split_compile_gives_the_same_library_as_the_whole_file(tmp_path):
     assert np.abs(outs[1] - want).max() < 1e-12
 
 
-def test_rare_functions_compile_in_a_unit_of_their_own_at_O1_with_the_same_results(
+def test_rare_functions_compile_at_O1_and_their_helpers_at_O0_with_the_same_results(
         tmp_path, monkeypatch):
-    """Functions named ``*_rare`` (the branches of blocks.symbolic.only_where) and the ones only
-    they call go to a unit compiled with -O1 after the caller's flags; the library computes
-    the same bits."""
+    """Functions named ``*_rare`` (the branches of blocks.symbolic.only_where) go to a unit
+    compiled with -O1 after the caller's flags, the ones only they call to a unit at -O0; the
+    library computes the same bits."""
     import subprocess
 
     import casadi as ca
@@ -257,13 +257,12 @@ def test_rare_functions_compile_in_a_unit_of_their_own_at_O1_with_the_same_resul
     fns.append(ca.Function("h_rare", [xm], [helper(xm) + ca.sqrt(1 + xm * xm)]))
     whole_fn, c_file = _chained_c(fns, tmp_path)
     text = c_file.read_text()
-    for parts, normal, rare in ((1, 1, 1), (2, 1, 2), (3, 2, 2)):
+    for parts, normal in ((1, 1), (2, 1), (3, 2)):
         pieces = csplit.units(text, parts)
-        assert [r for _, r in pieces] == [False] * normal + [True] * rare
-        for name in ("h_rare:", "helper:"):  # the helper: called by h_rare alone
-            assert sum(name in s for s, r in pieces if r) == 1
-            assert not any(name in s for s, r in pieces if not r)
-    assert all(r is False for _, r in csplit.units(text, 2, rare_apart=False))
+        assert [f for _, f in pieces] == [()] * normal + [("-O1",), ("-O0",)]
+        for name, flags in (("h_rare:", ("-O1",)), ("helper:", ("-O0",))):  # helper: h_rare's
+            assert [name in s for s, f in pieces] == [f == flags for _, f in pieces]
+    assert all(f == () for _, f in csplit.units(text, 2, rare_apart=False))
     cc, _ = c_compiler()
     calls, real = [], subprocess.Popen
 
@@ -280,8 +279,11 @@ def test_rare_functions_compile_in_a_unit_of_their_own_at_O1_with_the_same_resul
         outs[n] = np.asarray(f(ca.DM([0.1, -0.7, 2.3]))).ravel()
     calls = [a for a in calls if "-c" in a]  # the units (not the links)
     rare_calls = [a for a in calls if "-O1" in a]
-    assert len(calls) == 2 + 3 and len(rare_calls) == 1 + 2
-    assert all(a.index("-O1") > a.index("-O2") for a in rare_calls)  # the later flag wins
+    helper_calls = [a for a in calls if "-O0" in a]
+    assert len(calls) == 3 + 3 and len(rare_calls) == len(helper_calls) == 2
+    assert all(a.index(o) > a.index("-O2") for o, c in (("-O1", rare_calls),
+                                                         ("-O0", helper_calls))
+               for a in c)  # the later flag wins
     np.testing.assert_array_equal(outs[1], outs[2])
     np.testing.assert_array_equal(outs[1], np.asarray(whole_fn(ca.DM([0.1, -0.7, 2.3]))).ravel())
 
@@ -315,9 +317,9 @@ def test_the_chunk_loop_compiles_at_O1_apart_and_the_functions_it_calls_do_not(t
              if ln.startswith("/* ") and csplit.LOOP_MARK in ln.split(":")[0]]
     assert len(loops) >= 2  # the step and the mapaccum tower
     for ln in loops:
-        assert sum(ln in src for src, rare in pieces if rare) == 1
-        assert not any(ln in src for src, rare in pieces if not rare)
-    assert any("/* hyper:" in src for src, rare in pieces if not rare)
+        where = [ln in src for src, _ in pieces]
+        assert sum(where) == 1 and pieces[where.index(True)][1] == ("-O1",)
+    assert any("/* hyper:" in src for src, f in pieces if f == ())
     cc, _ = c_compiler()
     so = tmp_path / "chunk.so"
     csplit.compile_parallel(c_file, so, cc, ["-O2", "-fPIC"], 2)
