@@ -70,7 +70,8 @@ def only_where(cond: Any, fn: ca.Function, args: Sequence[Any], idle: Sequence[f
     work at the ticks that do not need it (the u+ bounds of a switching law when no constraint
     is active). With SX arguments both branches are evaluated and selected by ``if_else``.
     ``fn``'s outputs are scalars, one per ``idle`` value. Name ``fn`` ``*_rare`` to have its C
-    compiled at ``-O1`` (`blocks.csplit`: half the compile time of long straight-line code).
+    compiled at ``-O1`` (`blocks.csplit`: half the compile time of long straight-line code),
+    and the functions only it calls at ``-O0``.
     """
     if isinstance(cond, ca.MX):
         sym = [ca.SX.sym(f"i{i}", a.sparsity()) for i, a in enumerate(args)]
