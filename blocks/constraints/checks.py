@@ -234,8 +234,10 @@ class _SetCheck:
 
     def symbolic_terms(self, *args: Any) -> tuple[Any, ...]:
         """The compiled function's CasADi expressions (the terms, the Gram matrix, φ) of
-        symbolic arguments, in the order of the check's ``__call__``: the switching laws'
-        symbolic forms call this, so both paths evaluate one function."""
+        symbolic arguments, in the order of the compiled function's inputs: (q, q̇, B,
+        J†ṗ_d, b_c) for `RRBoundCheck`, as its ``__call__``; (p*, ṗ*, p_ref, ṗ_ref, p̈_ref)
+        for `PCBoundCheck`, p* first, unlike its ``__call__``. The switching laws' symbolic
+        forms call this, so both paths evaluate one function."""
         return self._f(*args)
 
     def _select(self, active01: np.ndarray) -> tuple[np.ndarray, tuple[str, ...]] | None:

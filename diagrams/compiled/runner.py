@@ -169,8 +169,8 @@ class CompiledSimulator:
             t1 = _time.perf_counter()
             self.build_s["trace"] += t1 - t0
             note = None if is_cached(chunk) else Status(
-                f"compiling the diagram to C ({compile_jobs()} process(es); cached for later "
-                "runs)", self.progress)
+                f"compiling the diagram to C (on {compile_jobs()} core(s); "
+                "cached for later runs)", self.progress)
             fn = CompiledFunction(chunk, jit=True)
             if note is not None:
                 note.close()
