@@ -204,11 +204,12 @@ class RRSSwitchingLaw(BoundReporting, Block):
         action = normalised_action(k, self.amplitude, self._u0) if any_active else self._u0
         return held(q), held(qd), held(B), action, phi.copy(), any_active, k
 
-    def update(self, t: float, x: Any, u: Any) -> Any:
+    def update(self, t: float, x: Any, u: Any, y: tuple[np.ndarray, ...] | None = None
+               ) -> Any:
         h = self._held(x.held, u)
         if self.adaptive is None:
             return x if h is x.held else self.X(h, x.gain)
-        return self.X(h, self._from_held(h, x.gain, u)[4])
+        return self.X(h, self._from_held(h, x.gain, u)[4] if y is None else y[4])
 
     def _law(self, x: Any, u: Any) -> tuple[np.ndarray, ...]:
         return self._from_held(self._held(x.held, u), x.gain, u)

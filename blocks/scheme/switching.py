@@ -228,10 +228,18 @@ class BoundReporting:
         (the law's ``_law``)."""
         return self._law(x, u)
 
-    def update(self, t: float, x: Any, u: list[np.ndarray]) -> Any:
-        """Adaptive gains: the amplitude applied at this tick (the law evaluated once more:
-        ``output`` keeps no cache); else no state."""
-        return x if self.adaptive is None else self._law(x, u)[4]
+    #: An adaptive gain's next state is the gain ``output`` applied at this tick: the
+    #: simulator hands it over (`blocks.core.Block.update_reads_output`), so the law and its
+    #: bounds are not evaluated a second time.
+    update_reads_output = True
+
+    def update(self, t: float, x: Any, u: Any, y: tuple[np.ndarray, ...] | None = None
+               ) -> Any:
+        """Adaptive gains: the amplitude applied at this tick (``y[4]``, this tick's ``gain``
+        output; the law evaluated again without ``y``); else no state."""
+        if self.adaptive is None:
+            return x
+        return self._law(x, u)[4] if y is None else y[4]
 
     def _law(self, x: Any, u: list[np.ndarray]) -> tuple[np.ndarray, ...]:
         raise NotImplementedError
